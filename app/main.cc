@@ -1,0 +1,37 @@
+// cnnslam: real-time dense monocular SLAM with learned depth. One program, several subcommands.
+#include <spdlog/spdlog.h>
+
+#include <csignal>
+#include <cstdio>
+#include <exception>
+#include <string>
+
+#include "cnnslam/util/error.h"
+#include "commands.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"cnnslam: dense monocular SLAM with CNN depth prediction (CNN-SLAM, CVPR 2017)"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("cnnslam 0.1.0"));
+  std::string log_level = "info";
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off")->capture_default_str();
+  app.parse_complete_callback([&] { spdlog::set_level(spdlog::level::from_str(log_level)); });
+
+  cnnslam::app::registerSynth(app);
+  cnnslam::app::registerEval(app);
+  cnnslam::app::registerInfo(app);
+  cnnslam::app::registerDemo(app);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const cnnslam::Error& e) {
+    std::fprintf(stderr, "cnnslam: error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "cnnslam: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,6 @@
+# Benchmarks print tables; they are never run as tests.
+foreach(dir geometry image synth eval)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()

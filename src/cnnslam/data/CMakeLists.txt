@@ -1,0 +1,1 @@
+cnnslam_module(data SOURCES association.cc DEPS cnnslam_geometry ${OpenCV_LIBS})

@@ -1,0 +1,67 @@
+// A plain folder of images (png/jpg, sorted by name) with a camera YAML (camera.yaml inside, or --camera).
+// Timestamps come from times.txt (one per line, or "name timestamp") when present, else frame / fps (30).
+#include <algorithm>
+#include <fstream>
+#include <sstream>
+
+#include "cnnslam/camera/camera_yaml.h"
+#include "cnnslam/io/list_dataset.h"
+#include "cnnslam/util/error.h"
+
+namespace cnnslam::io {
+namespace fs = std::filesystem;
+
+namespace {
+bool isImageFile(const fs::path& p) {
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp" || ext == ".tif" || ext == ".tiff";
+}
+}  // namespace
+
+std::unique_ptr<Dataset> openImageFolder(const fs::path& root, const DatasetOptions& options) {
+  fs::path yaml;
+  if (options.camera_yaml) yaml = *options.camera_yaml;
+  else if (fs::exists(root / "camera.yaml")) yaml = root / "camera.yaml";
+  else throw Error(root, "image folder has no camera.yaml; pass one with --camera FILE.yaml");
+  const camera::PinholeCamera cam = camera::loadCameraYaml(yaml);
+
+  std::vector<fs::path> images;
+  for (const auto& entry : fs::directory_iterator(root))
+    if (entry.is_regular_file() && isImageFile(entry.path())) images.push_back(entry.path());
+  std::sort(images.begin(), images.end());
+
+  std::vector<double> times;
+  if (fs::exists(root / "times.txt")) {
+    std::ifstream in(root / "times.txt");
+    std::string line;
+    int line_no = 0;
+    while (std::getline(in, line)) {
+      ++line_no;
+      if (line.empty() || line[0] == '#') continue;
+      std::istringstream fields(line);
+      std::string a, b;
+      fields >> a >> b;
+      try {
+        times.push_back(std::stod(b.empty() ? a : b));
+      } catch (const std::exception&) {
+        throw Error((root / "times.txt").string() + ": line " + std::to_string(line_no) + ": not a timestamp");
+      }
+    }
+    if (times.size() != images.size())
+      throw Error(root / "times.txt", "has " + std::to_string(times.size()) + " timestamps for " +
+                                          std::to_string(images.size()) + " images");
+  }
+
+  std::vector<FrameEntry> entries;
+  for (size_t i = 0; i < images.size(); ++i) {
+    if (options.max_frames >= 0 && static_cast<int>(entries.size()) >= options.max_frames) break;
+    FrameEntry e;
+    e.timestamp_s = times.empty() ? i / 30.0 : times[i];
+    e.image = images[i];
+    entries.push_back(std::move(e));
+  }
+  return std::make_unique<ListDataset>("image folder", root, cam, std::move(entries), 1.0, false);
+}
+
+}  // namespace cnnslam::io

@@ -1,0 +1,76 @@
+// Microsoft 7-Scenes native layout: frame-NNNNNN.color.{png,jpg}, frame-NNNNNN.depth.png (uint16 millimetres,
+// 0 and 65535 invalid), frame-NNNNNN.pose.txt (4x4 camera-to-world). 30 Hz, no timestamps: t = i / 30.
+// K = 585/585/320/240 (the dataset's nominal values; camera-intrinsics.txt or a YAML overrides it).
+#include <fstream>
+#include <regex>
+
+#include "cnnslam/camera/camera_yaml.h"
+#include "cnnslam/io/list_dataset.h"
+#include "cnnslam/util/error.h"
+
+namespace cnnslam::io {
+namespace fs = std::filesystem;
+
+namespace {
+geometry::SE3 readPose4x4(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) throw Error(path, "cannot open pose file");
+  Eigen::Matrix4d M;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c)
+      if (!(in >> M(r, c))) throw Error(path, "expected 16 numbers (a 4x4 camera-to-world matrix)");
+  if (!M.allFinite()) throw Error(path, "pose has non-finite values");
+  const Eigen::Matrix3d R = M.block<3, 3>(0, 0);
+  if ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-3 || R.determinant() < 0)
+    throw Error(path, "pose rotation is not orthonormal");
+  // 7-Scenes stores -inf poses for a few failed frames in some sequences; those are rejected above.
+  return geometry::SE3::fromMatrix(M);
+}
+
+camera::PinholeCamera readIntrinsicsTxt(const fs::path& path, int width, int height) {
+  std::ifstream in(path);
+  Eigen::Matrix3d K;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c)
+      if (!(in >> K(r, c))) throw Error(path, "expected a 3x3 intrinsics matrix");
+  return camera::PinholeCamera(width, height, K(0, 0), K(1, 1), K(0, 2), K(1, 2));
+}
+}  // namespace
+
+std::unique_ptr<Dataset> openSevenScenes(const fs::path& root, const DatasetOptions& options) {
+  const std::regex color_re(R"(frame-(\d{6})\.color\.(png|jpg))");
+  std::vector<std::pair<int, fs::path>> colors;
+  for (const auto& entry : fs::directory_iterator(root)) {
+    std::smatch m;
+    const std::string name = entry.path().filename().string();
+    if (std::regex_match(name, m, color_re)) colors.emplace_back(std::stoi(m[1]), entry.path());
+  }
+  std::sort(colors.begin(), colors.end());
+  for (size_t i = 1; i < colors.size(); ++i)
+    if (colors[i].first == colors[i - 1].first)
+      throw Error(colors[i].second, "duplicate frame number (both .png and .jpg colour images?)");
+
+  camera::PinholeCamera cam(640, 480, 585.0, 585.0, 320.0, 240.0);
+  if (options.camera_yaml) cam = camera::loadCameraYaml(*options.camera_yaml);
+  else if (fs::exists(root / "camera.yaml")) cam = camera::loadCameraYaml(root / "camera.yaml");
+  else if (fs::exists(root / "camera-intrinsics.txt")) cam = readIntrinsicsTxt(root / "camera-intrinsics.txt", 640, 480);
+
+  std::vector<FrameEntry> entries;
+  for (const auto& [number, color] : colors) {
+    if (options.max_frames >= 0 && static_cast<int>(entries.size()) >= options.max_frames) break;
+    char stem[32];
+    std::snprintf(stem, sizeof(stem), "frame-%06d", number);
+    FrameEntry e;
+    e.timestamp_s = number / 30.0;
+    e.image = color;
+    const fs::path depth = root / (std::string(stem) + ".depth.png");
+    if (fs::exists(depth)) e.depth = depth;
+    const fs::path pose = root / (std::string(stem) + ".pose.txt");
+    if (fs::exists(pose)) e.T_w_c_gt = readPose4x4(pose);
+    entries.push_back(std::move(e));
+  }
+  auto dataset = std::make_unique<ListDataset>("7-Scenes", root, cam, std::move(entries), 1000.0, options.load_depth);
+  return dataset;
+}
+
+}  // namespace cnnslam::io

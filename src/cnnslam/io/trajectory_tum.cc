@@ -1,0 +1,83 @@
+#include "cnnslam/io/trajectory_tum.h"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include "cnnslam/util/atomic_file.h"
+#include "cnnslam/util/error.h"
+
+namespace cnnslam::io {
+namespace fs = std::filesystem;
+
+data::Trajectory parseTrajectoryTum(const std::string& text, const std::string& source) {
+  data::Trajectory trajectory;
+  std::istringstream in(text);
+  std::string line;
+  int line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    const auto first = line.find_first_not_of(" \t\r");
+    if (first == std::string::npos || line[first] == '#') continue;
+    // Commas are accepted as separators too (some tools write CSV-like TUM files).
+    for (char& c : line)
+      if (c == ',') c = ' ';
+    std::istringstream fields(line);
+    double v[8];
+    int n = 0;
+    bool numeric = true;
+    std::string token;
+    // strtod, unlike operator>>, reads "nan"/"inf", so those get their own message below.
+    while (fields >> token) {
+      char* end = nullptr;
+      const double x = std::strtod(token.c_str(), &end);
+      if (end == token.c_str() || *end != '\0') numeric = false;
+      if (n < 8) v[n] = x;
+      ++n;
+    }
+    const std::string where = source + ": line " + std::to_string(line_no);
+    if (n != 8 || !numeric) throw Error(where + ": expected 8 numbers 'timestamp tx ty tz qx qy qz qw'");
+    for (double x : v)
+      if (!std::isfinite(x)) throw Error(where + ": non-finite value");
+    const Eigen::Quaterniond q(v[7], v[4], v[5], v[6]);
+    if (q.norm() < 1e-6) throw Error(where + ": quaternion has zero norm");
+    if (!trajectory.empty() && v[0] <= trajectory.back().timestamp_s)
+      throw Error(where + ": timestamp " + std::to_string(v[0]) + " is not after the previous one (" +
+                  (v[0] == trajectory.back().timestamp_s ? "duplicate" : "unsorted") + ")");
+    trajectory.push_back({v[0], geometry::SE3(q.normalized(), Eigen::Vector3d(v[1], v[2], v[3]))});
+  }
+  return trajectory;
+}
+
+data::Trajectory readTrajectoryTum(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw Error(path, "trajectory file does not exist");
+  std::ifstream in(path);
+  if (!in) throw Error(path, "cannot open trajectory file");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return parseTrajectoryTum(buffer.str(), path.string());
+}
+
+std::string formatTrajectoryTum(const data::Trajectory& trajectory, const std::string& header_comment) {
+  std::string out;
+  if (!header_comment.empty()) out += "# " + header_comment + "\n";
+  out += "# timestamp tx ty tz qx qy qz qw (camera-to-world)\n";
+  char buf[256];
+  for (const auto& p : trajectory) {
+    const Eigen::Vector3d& t = p.T_w_c.translation();
+    const Eigen::Quaterniond q = p.T_w_c.quaternion();
+    std::snprintf(buf, sizeof(buf), "%.6f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", p.timestamp_s, t.x(), t.y(), t.z(),
+                  q.x(), q.y(), q.z(), q.w());
+    out += buf;
+  }
+  return out;
+}
+
+void writeTrajectoryTum(const fs::path& path, const data::Trajectory& trajectory, const std::string& header_comment) {
+  util::writeTextAtomic(path, formatTrajectoryTum(trajectory, header_comment));
+}
+
+}  // namespace cnnslam::io

@@ -1,0 +1,94 @@
+#include "cnnslam/util/atomic_file.h"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <fstream>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "cnnslam/util/error.h"
+
+namespace cnnslam::util {
+namespace fs = std::filesystem;
+
+namespace {
+fs::path tempSibling(const fs::path& path) {
+  static std::atomic<unsigned> counter{0};
+  fs::path tmp = path;
+  // Keep the extension last so image encoders still recognise it.
+  tmp.replace_filename("." + path.stem().string() + ".tmp" + std::to_string(::getpid()) + "_" +
+                       std::to_string(counter++) + path.extension().string());
+  return tmp;
+}
+
+void checkParent(const fs::path& path) {
+  const fs::path parent = path.has_parent_path() ? path.parent_path() : fs::path(".");
+  std::error_code ec;
+  if (!fs::is_directory(parent, ec)) throw Error(path, "output folder " + parent.string() + " does not exist");
+}
+
+void commit(const fs::path& tmp, const fs::path& path) {
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw Error(path, "cannot move the finished file into place: " + ec.message());
+  }
+}
+}  // namespace
+
+void writeFileAtomic(const fs::path& path, const std::function<void(std::ostream&)>& write) {
+  checkParent(path);
+  const fs::path tmp = tempSibling(path);
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw Error(path, "cannot open for writing (read-only folder?)");
+    try {
+      write(out);
+    } catch (...) {
+      out.close();
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw;
+    }
+    out.flush();
+    if (!out) {
+      out.close();
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw Error(path, "write failed (disk full?)");
+    }
+  }
+  commit(tmp, path);
+}
+
+void writeTextAtomic(const fs::path& path, const std::string& text) {
+  writeFileAtomic(path, [&](std::ostream& out) { out << text; });
+}
+
+void writeImageAtomic(const fs::path& path, const cv::Mat& image) {
+  checkParent(path);
+  if (image.empty()) throw Error(path, "refusing to write an empty image");
+  const fs::path tmp = tempSibling(path);
+  bool ok = false;
+  try {
+    ok = cv::imwrite(tmp.string(), image);
+  } catch (const cv::Exception& e) {
+    ok = false;
+  }
+  if (!ok) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw Error(path, "cannot write image (unsupported format for this image type, or folder not writable)");
+  }
+  commit(tmp, path);
+}
+
+void requireDirectory(const fs::path& dir, const std::string& what) {
+  std::error_code ec;
+  if (!fs::exists(dir, ec)) throw Error(dir, what + " does not exist");
+  if (!fs::is_directory(dir, ec)) throw Error(dir, what + " is not a folder");
+}
+
+}  // namespace cnnslam::util

@@ -1,0 +1,23 @@
+#pragma once
+// Outputs are written to a temporary sibling and renamed into place, so a failure (or Ctrl-C)
+// never leaves a half-written file where a complete one stood.
+#include <filesystem>
+#include <functional>
+#include <ostream>
+#include <string>
+
+#include <opencv2/core/mat.hpp>
+
+namespace cnnslam::util {
+
+// Calls write(stream) on a temporary file next to `path`, then renames it onto `path`.
+// Throws cnnslam::Error naming `path` if the folder is missing, not writable, or a write fails.
+void writeFileAtomic(const std::filesystem::path& path, const std::function<void(std::ostream&)>& write);
+void writeTextAtomic(const std::filesystem::path& path, const std::string& text);
+// cv::imwrite through a temporary file (same extension, so the encoder is chosen by it).
+void writeImageAtomic(const std::filesystem::path& path, const cv::Mat& image);
+
+// Throws cnnslam::Error unless `dir` exists and is a directory.
+void requireDirectory(const std::filesystem::path& dir, const std::string& what = "output folder");
+
+}  // namespace cnnslam::util

@@ -1,0 +1,11 @@
+include(GoogleTest)
+add_library(cnnslam_test_support STATIC support/test_support.cc)
+target_include_directories(cnnslam_test_support PUBLIC support)
+target_link_libraries(cnnslam_test_support PUBLIC GTest::gtest)
+
+# Tests mirror src/cnnslam: one folder a module.
+foreach(dir util geometry camera image data io synth eval app)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()

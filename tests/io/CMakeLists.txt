@@ -1,0 +1,1 @@
+cnnslam_test(test_io SOURCES test_trajectory_tum.cc test_image_io.cc test_datasets.cc DEPS cnnslam_io)

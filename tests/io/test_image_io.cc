@@ -1,0 +1,70 @@
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "cnnslam/io/image_io.h"
+#include "cnnslam/util/error.h"
+#include "test_support.h"
+
+using namespace cnnslam;
+namespace fs = std::filesystem;
+
+static void truncateFile(const fs::path& p, double keep) {
+  const auto size = fs::file_size(p);
+  fs::resize_file(p, static_cast<uintmax_t>(size * keep));
+}
+
+static void expectErrorContaining(const std::function<void()>& f, const std::string& a, const std::string& b) {
+  try {
+    f();
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find(a), std::string::npos) << msg;
+    EXPECT_NE(msg.find(b), std::string::npos) << msg;
+  }
+}
+
+TEST(ImageIo, DepthPngRoundTripAndInvalidMarkers) {
+  test::TempDir dir;
+  cv::Mat d(4, 6, CV_32FC1, cv::Scalar(1.2346f));
+  d.at<float>(1, 1) = 0.0f;
+  d.at<float>(2, 2) = std::numeric_limits<float>::quiet_NaN();
+  io::writeDepthPng(dir / "d.png", d, 5000.0);
+  const cv::Mat back = io::readDepthImage(dir / "d.png", 5000.0, {6, 4});
+  EXPECT_NEAR(back.at<float>(0, 0), 1.2346f, 1e-4);
+  EXPECT_EQ(back.at<float>(1, 1), 0.0f);
+  EXPECT_EQ(back.at<float>(2, 2), 0.0f);
+  cv::Mat raw(4, 6, CV_16UC1, cv::Scalar(65535));
+  cv::imwrite((dir / "sat.png").string(), raw);
+  EXPECT_EQ(io::readDepthImage(dir / "sat.png", 1000.0).at<float>(0, 0), 0.0f) << "65535 means no reading";
+}
+
+TEST(ImageIo, BadImagesAreClearErrors) {
+  test::TempDir dir;
+  cv::Mat img(120, 160, CV_8UC3);
+  cv::randu(img, 0, 255);
+  cv::imwrite((dir / "a.png").string(), img);
+  cv::imwrite((dir / "a.jpg").string(), img);
+  EXPECT_EQ(io::readColorImage(dir / "a.png").size(), img.size());
+  EXPECT_EQ(io::readColorImage(dir / "a.jpg").type(), CV_8UC3);
+
+  expectErrorContaining([&] { io::readColorImage(dir / "none.png"); }, "none.png", "does not exist");
+  fs::copy_file(dir / "a.png", dir / "t.png");
+  truncateFile(dir / "t.png", 0.6);
+  expectErrorContaining([&] { io::readColorImage(dir / "t.png"); }, "t.png", "truncated PNG");
+  fs::copy_file(dir / "a.jpg", dir / "t.jpg");
+  truncateFile(dir / "t.jpg", 0.6);
+  expectErrorContaining([&] { io::readColorImage(dir / "t.jpg"); }, "t.jpg", "truncated JPEG");
+  std::ofstream(dir / "junk.png") << "this is not a png at all, but it is long enough....IEND1234";
+  expectErrorContaining([&] { io::readColorImage(dir / "junk.png"); }, "junk.png", "cannot decode");
+  std::ofstream(dir / "empty.png");
+  expectErrorContaining([&] { io::readColorImage(dir / "empty.png"); }, "empty.png", "empty");
+
+  cv::Mat depth(100, 100, CV_16UC1, cv::Scalar(1000));
+  cv::imwrite((dir / "d.png").string(), depth);
+  expectErrorContaining([&] { io::readDepthImage(dir / "d.png", 5000.0, {160, 120}); }, "d.png",
+                        "expected 160x120");
+}

@@ -1,0 +1,1 @@
+cnnslam_test(test_util SOURCES test_atomic_file.cc DEPS cnnslam_util)
