@@ -10,5 +10,6 @@ void registerSynth(CLI::App& root);    // cmd_synth.cc: render a synthetic seque
 void registerEval(CLI::App& root);     // cmd_eval.cc: ATE / RPE / depth accuracy
 void registerInfo(CLI::App& root);     // cmd_info.cc: describe a dataset
 void registerDemo(CLI::App& root);     // cmd_demo.cc: synth + the pipeline on it
+void registerRun(CLI::App& root);      // cmd_run.cc: the pipeline on a dataset, video or camera
 
 }  // namespace cnnslam::app

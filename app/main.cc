@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   cnnslam::app::registerSynth(app);
   cnnslam::app::registerEval(app);
   cnnslam::app::registerInfo(app);
+  cnnslam::app::registerRun(app);
   cnnslam::app::registerDemo(app);
 
   try {

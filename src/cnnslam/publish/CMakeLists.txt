@@ -1,0 +1,1 @@
+cnnslam_module(publish DEPS cnnslam_geometry ${OpenCV_LIBS})

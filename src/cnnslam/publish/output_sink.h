@@ -1,0 +1,58 @@
+#pragma once
+// Everything the pipeline reports goes through an OutputSink (as DSO's Output3DWrapper): the core never
+// depends on a viewer or on files; headless is the default. Sinks are called from the frame thread.
+#include <string>
+#include <vector>
+
+#include <opencv2/core/mat.hpp>
+
+#include "cnnslam/geometry/se3.h"
+
+namespace cnnslam::publish {
+
+struct FrameReport {
+  int index = 0;
+  double timestamp_s = 0.0;
+  geometry::SE3 T_w_c;
+  bool tracked = false;      // false: the pose is a prediction (tracking failed on this frame)
+  bool new_keyframe = false;
+  int keyframe_id = -1;      // the key-frame this frame was tracked against
+  float usable_share = 0.0f;
+  float residual_rms = 0.0f;
+  double tracking_ms = 0.0;
+  std::string failure;       // why tracking failed, when it did
+};
+
+struct KeyframeReport {
+  int id = 0;
+  int frame_index = 0;
+  double timestamp_s = 0.0;
+  geometry::SE3 T_w_kf;
+  cv::Mat depth_m;           // processing resolution, 0 = unknown
+  cv::Mat depth_var_m2;      // may be empty
+  cv::Mat image_bgr;         // processing resolution
+};
+
+class OutputSink {
+ public:
+  virtual ~OutputSink() = default;
+  virtual void onFrame(const FrameReport&) {}
+  virtual void onKeyframe(const KeyframeReport&) {}
+};
+
+// Fans reports out to several sinks.
+class SinkList : public OutputSink {
+ public:
+  void add(OutputSink* sink) { sinks_.push_back(sink); }
+  void onFrame(const FrameReport& r) override {
+    for (auto* s : sinks_) s->onFrame(r);
+  }
+  void onKeyframe(const KeyframeReport& r) override {
+    for (auto* s : sinks_) s->onKeyframe(r);
+  }
+
+ private:
+  std::vector<OutputSink*> sinks_;
+};
+
+}  // namespace cnnslam::publish

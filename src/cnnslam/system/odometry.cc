@@ -1,0 +1,169 @@
+#include "cnnslam/system/odometry.h"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+
+#include <opencv2/imgproc.hpp>
+
+namespace cnnslam::system {
+
+bool SensorDepthSource::depthFor(const data::Frame& raw, const camera::Undistorter& to_processing,
+                                 const cv::Mat& image_proc, cv::Mat& depth_m, cv::Mat& depth_var_m2) {
+  if (raw.depth_m.empty()) return false;
+  // Nearest neighbour: interpolating depth would invent surfaces between foreground and background.
+  to_processing.apply(raw.depth_m, depth_m, cv::INTER_NEAREST);
+  depth_var_m2.create(depth_m.size(), CV_32F);
+  int valid = 0;
+  for (int y = 0; y < depth_m.rows; ++y) {
+    float* d = depth_m.ptr<float>(y);
+    float* v = depth_var_m2.ptr<float>(y);
+    for (int x = 0; x < depth_m.cols; ++x) {
+      if (!(std::isfinite(d[x]) && d[x] > 0.1f)) {
+        d[x] = 0;
+        v[x] = 0;
+        continue;
+      }
+      const float s = sigma(d[x]);
+      v[x] = s * s;
+      ++valid;
+    }
+  }
+  return valid > 100;
+}
+
+Odometry::Odometry(const camera::PinholeCamera& input_camera, OdometrySettings settings,
+                   KeyframeDepthSource& depth_source, publish::OutputSink& sink)
+    : settings_(settings),
+      undistorter_(camera::Undistorter::toResolution(input_camera, settings.width, settings.height)),
+      depth_source_(depth_source),
+      sink_(sink),
+      tracker_(settings.tracker),
+      current_(std::make_unique<image::Pyramid>(settings.width, settings.height, settings.pyramid_levels)) {}
+
+bool Odometry::makeKeyframe(const data::Frame& frame, const cv::Mat& image_proc, const geometry::SE3& T_w_c) {
+  cv::Mat depth, var;
+  if (!depth_source_.depthFor(frame, undistorter_, image_proc, depth, var)) {
+    ++stats_.keyframe_depth_failures;
+    return false;
+  }
+  auto kf = std::make_shared<Keyframe>();
+  kf->reference.build(*current_, undistorter_.output(), depth, var, settings_.selection);
+  if (kf->reference.level(0).size() < 50) {
+    ++stats_.keyframe_depth_failures;
+    return false;
+  }
+  kf->id = next_keyframe_id_++;
+  kf->frame_index = frame.index;
+  kf->T_w_kf = T_w_c;
+  // The frame's pyramid becomes the key-frame's; the next frame gets a fresh one.
+  kf->pyramid = std::move(current_);
+  current_ = std::make_unique<image::Pyramid>(settings_.width, settings_.height, settings_.pyramid_levels);
+  if (active_) {
+    recent_.push_front(active_);
+    while (static_cast<int>(recent_.size()) > settings_.recovery_keyframes) recent_.pop_back();
+  }
+  active_ = kf;
+  ++stats_.keyframes;
+
+  publish::KeyframeReport report;
+  report.id = kf->id;
+  report.frame_index = frame.index;
+  report.timestamp_s = frame.timestamp_s;
+  report.T_w_kf = T_w_c;
+  report.depth_m = depth;
+  report.depth_var_m2 = var;
+  report.image_bgr = image_proc;
+  sink_.onKeyframe(report);
+  return true;
+}
+
+publish::FrameReport Odometry::process(const data::Frame& frame) {
+  const auto start = std::chrono::steady_clock::now();
+  ++stats_.frames;
+  publish::FrameReport report;
+  report.index = frame.index;
+  report.timestamp_s = frame.timestamp_s;
+  const geometry::SE3 T_w_pred = have_last_ ? T_w_last_ * T_last_prev_ : geometry::SE3();
+  report.T_w_c = T_w_pred;
+  auto finish = [&](publish::FrameReport& r) -> publish::FrameReport {
+    r.tracking_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    if (!r.tracked) ++stats_.lost_frames;
+    sink_.onFrame(r);
+    return r;
+  };
+
+  const auto& in_cam = undistorter_.input();
+  if (frame.image_bgr.empty() || frame.image_bgr.cols != in_cam.width() || frame.image_bgr.rows != in_cam.height()) {
+    report.failure = "frame size differs from the camera";
+    return finish(report);
+  }
+  cv::Mat gray;
+  cv::cvtColor(frame.image_bgr, gray, cv::COLOR_BGR2GRAY);
+  undistorter_.apply(gray, image_proc_);
+  cv::Scalar mean, stddev;
+  cv::meanStdDev(image_proc_, mean, stddev);
+  if (stddev[0] < 2.0) {
+    report.failure = mean[0] < 128 ? "image is black (no content)" : "image is saturated (no content)";
+    return finish(report);
+  }
+  current_->build(image_proc_);
+
+  if (!active_) {
+    if (!makeKeyframe(frame, image_proc_, T_w_pred)) {
+      report.failure = "no usable depth for the first key-frame";
+      return finish(report);
+    }
+    report.tracked = true;
+    report.new_keyframe = true;
+    report.keyframe_id = active_->id;
+    report.usable_share = 1.0f;
+    T_w_last_ = T_w_pred;
+    T_last_prev_ = geometry::SE3();
+    have_last_ = true;
+    return finish(report);
+  }
+
+  auto attempt = [&](const Keyframe& kf, const geometry::SE3& T_w_init) {
+    return tracker_.track(kf.reference, *current_, T_w_init.inverse() * kf.T_w_kf, a_last_, b_last_);
+  };
+  tracking::TrackingResult result = attempt(*active_, T_w_pred);
+  if (!result.ok) result = attempt(*active_, T_w_last_);  // the constant-velocity guess may be what failed
+  if (!result.ok) {
+    for (const auto& kf : recent_) {
+      tracking::TrackingResult r = attempt(*kf, T_w_last_);
+      if (r.ok) {
+        spdlog::debug("frame {}: recovered against key-frame {}", frame.index, kf->id);
+        active_ = kf;
+        result = r;
+        ++stats_.recoveries;
+        break;
+      }
+    }
+  }
+  report.keyframe_id = active_->id;
+  report.usable_share = result.usable_share;
+  report.residual_rms = result.residual_rms;
+  if (!result.ok) {
+    report.failure = result.failure;
+    return finish(report);
+  }
+  const geometry::SE3 T_w_c = active_->T_w_kf * result.T_cur_ref.inverse();
+  report.T_w_c = T_w_c;
+  report.tracked = true;
+  T_last_prev_ = T_w_last_.inverse() * T_w_c;
+  T_w_last_ = T_w_c;
+  a_last_ = result.brightness_a;
+  b_last_ = result.brightness_b;
+  if (settings_.keyframes.reason(result.T_cur_ref, active_->reference.meanDepth(), result.usable_share)) {
+    if (makeKeyframe(frame, image_proc_, T_w_c)) {
+      report.new_keyframe = true;
+      report.keyframe_id = active_->id;
+      // The new key-frame is the reference of the brightness model from now on.
+      a_last_ = b_last_ = 0;
+    }
+  }
+  return finish(report);
+}
+
+}  // namespace cnnslam::system

@@ -1,0 +1,95 @@
+#pragma once
+// The frame-rate part of cnnslam: every frame is brought to the processing camera, tracked against the
+// active key-frame, and a new key-frame is started when the pose is far from it. Key-frame depth comes
+// from a KeyframeDepthSource (the sensor in RGB-D mode; the CNN and stereo refinement in monocular mode).
+#include <deque>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "cnnslam/camera/undistorter.h"
+#include "cnnslam/data/frame.h"
+#include "cnnslam/image/pyramid.h"
+#include "cnnslam/publish/output_sink.h"
+#include "cnnslam/tracking/direct_tracker.h"
+#include "cnnslam/tracking/keyframe_policy.h"
+#include "cnnslam/tracking/reference_frame.h"
+
+namespace cnnslam::system {
+
+// Gives a new key-frame its depth (and variance) at the processing resolution.
+class KeyframeDepthSource {
+ public:
+  virtual ~KeyframeDepthSource() = default;
+  // `to_processing` maps the raw frame to the processing camera, `image_proc` is the frame there (grey).
+  // Returns false when no usable depth is available for this frame.
+  virtual bool depthFor(const data::Frame& raw, const camera::Undistorter& to_processing, const cv::Mat& image_proc,
+                        cv::Mat& depth_m, cv::Mat& depth_var_m2) = 0;
+  virtual std::string name() const = 0;
+};
+
+// RGB-D mode: the dataset's depth image, with the Kinect axial noise model for its variance.
+class SensorDepthSource : public KeyframeDepthSource {
+ public:
+  bool depthFor(const data::Frame& raw, const camera::Undistorter& to_processing, const cv::Mat& image_proc,
+                cv::Mat& depth_m, cv::Mat& depth_var_m2) override;
+  std::string name() const override { return "sensor"; }
+  // sigma_z(z) of a Kinect-like sensor (Nguyen et al. 2012): 0.0012 + 0.0019 (z - 0.4)^2 metres.
+  static float sigma(float z_m) { return 0.0012f + 0.0019f * (z_m - 0.4f) * (z_m - 0.4f); }
+};
+
+struct OdometrySettings {
+  int width = 320, height = 240;   // processing resolution (the paper's)
+  int pyramid_levels = 4;
+  tracking::SelectionSettings selection;
+  tracking::TrackerSettings tracker;
+  tracking::KeyframePolicy keyframes;
+  int recovery_keyframes = 5;      // older key-frames kept for re-tracking after a failure
+};
+
+struct OdometryStats {
+  int frames = 0, keyframes = 0, lost_frames = 0, recoveries = 0;
+  int keyframe_depth_failures = 0;
+};
+
+class Odometry {
+ public:
+  Odometry(const camera::PinholeCamera& input_camera, OdometrySettings settings, KeyframeDepthSource& depth_source,
+           publish::OutputSink& sink);
+
+  // Processes one frame and reports it to the sink. Bad frames (another size, all black) are reported as
+  // not tracked; the state is not touched by them.
+  publish::FrameReport process(const data::Frame& frame);
+
+  const OdometryStats& stats() const { return stats_; }
+  const camera::PinholeCamera& processingCamera() const { return undistorter_.output(); }
+  const camera::Undistorter& undistorter() const { return undistorter_; }
+
+ private:
+  struct Keyframe {
+    int id = 0;
+    int frame_index = 0;
+    geometry::SE3 T_w_kf;
+    std::unique_ptr<image::Pyramid> pyramid;
+    tracking::ReferenceFrame reference;
+  };
+  bool makeKeyframe(const data::Frame& frame, const cv::Mat& image_proc, const geometry::SE3& T_w_c);
+
+  OdometrySettings settings_;
+  camera::Undistorter undistorter_;
+  KeyframeDepthSource& depth_source_;
+  publish::OutputSink& sink_;
+  tracking::DirectTracker tracker_;
+
+  std::unique_ptr<image::Pyramid> current_;  // reused each frame; swapped into a key-frame when one is made
+  cv::Mat image_proc_;
+  std::shared_ptr<Keyframe> active_;
+  std::deque<std::shared_ptr<Keyframe>> recent_;  // for recovery
+  geometry::SE3 T_w_last_, T_last_prev_;          // last pose and the last inter-frame motion (velocity)
+  float a_last_ = 0, b_last_ = 0;
+  bool have_last_ = false;
+  int next_keyframe_id_ = 0;
+  OdometryStats stats_;
+};
+
+}  // namespace cnnslam::system

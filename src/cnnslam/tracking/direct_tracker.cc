@@ -1,0 +1,189 @@
+#include "cnnslam/tracking/direct_tracker.h"
+
+#include <cmath>
+
+#include <Eigen/Eigenvalues>
+
+namespace cnnslam::tracking {
+
+namespace {
+inline float bilinear(const float* img, int stride, float x, float y) {
+  const int ix = static_cast<int>(x), iy = static_cast<int>(y);
+  const float fx = x - ix, fy = y - iy;
+  const float* p = img + iy * stride + ix;
+  return (1 - fy) * ((1 - fx) * p[0] + fx * p[1]) + fy * ((1 - fx) * p[stride] + fx * p[stride + 1]);
+}
+}  // namespace
+
+void DirectTracker::evaluate(const LevelPoints& pts, const image::PyramidLevel& cur, const LevelIntrinsics& K,
+                             const Eigen::Matrix3f& R, const Eigen::Vector3f& t, float a, float b,
+                             Normal& out) const {
+  out.H.setZero();
+  out.g.setZero();
+  out.cost = out.sq_res = out.weight_sum = 0;
+  out.inside = out.good = 0;
+  const float* I = cur.intensity.ptr<float>();
+  const float* GX = cur.grad_x.ptr<float>();
+  const float* GY = cur.grad_y.ptr<float>();
+  const int stride = static_cast<int>(cur.intensity.step1());
+  const float max_x = static_cast<float>(K.width) - 2.001f, max_y = static_cast<float>(K.height) - 2.001f;
+  const float gain = std::exp(a);
+  const float sigma_i2 = settings_.image_noise_sigma * settings_.image_noise_sigma;
+  const float k = settings_.huber_k;
+  // Accumulate in float blocks of points, then into double, for speed without losing precision.
+  Eigen::Matrix<float, 8, 8> Hf = Eigen::Matrix<float, 8, 8>::Zero();
+  Eigen::Matrix<float, 8, 1> gf = Eigen::Matrix<float, 8, 1>::Zero();
+  int in_block = 0;
+  const size_t n = pts.size();
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3f pc = R * pts.p_ref[i] + t;
+    if (pc.z() <= 1e-3f) continue;
+    const float iz = 1.0f / pc.z();
+    const float u = K.fx * pc.x() * iz + K.cx;
+    const float v = K.fy * pc.y() * iz + K.cy;
+    if (!(u >= 1.0f && v >= 1.0f && u <= max_x && v <= max_y)) continue;
+    ++out.inside;
+    const float ic = bilinear(I, stride, u, v);
+    const float gx = bilinear(GX, stride, u, v) * K.fx;
+    const float gy = bilinear(GY, stride, u, v) * K.fy;
+    const float ir = pts.intensity[i];
+    const float r = ic - (gain * ir + b);
+    // Jacobian of the projection w.r.t. the point, contracted with the gradient: d r / d p_c.
+    const float J0 = gx * iz;
+    const float J1 = gy * iz;
+    const float J2 = -(J0 * pc.x() + J1 * pc.y()) * iz;
+    // Residual variance: image noise on both images plus the reference inverse-depth uncertainty.
+    // p_c(rho) = R x / rho + t with x = p_ref * rho  =>  d p_c / d rho = -(p_c - t) / rho.
+    const float rho = 1.0f / pts.p_ref[i].z();
+    const Eigen::Vector3f dp = -(pc - t) / rho;
+    const float dr_drho = J0 * dp.x() + J1 * dp.y() + J2 * dp.z();
+    const float var = 2.0f * sigma_i2 + dr_drho * dr_drho * pts.inv_depth_var[i];
+    const float inv_sigma = 1.0f / std::sqrt(var);
+    const float rn = std::abs(r) * inv_sigma;
+    const float huber_w = rn <= k ? 1.0f : k / rn;
+    const float w = huber_w / var;
+    out.cost += rn <= k ? 0.5 * rn * rn : k * (rn - 0.5 * k);
+    out.sq_res += huber_w * r * r;
+    out.weight_sum += huber_w;
+    if (huber_w > 0.5f) ++out.good;
+    Eigen::Matrix<float, 8, 1> J;
+    J << J0, J1, J2, -J1 * pc.z() + J2 * pc.y(), J0 * pc.z() - J2 * pc.x(), -J0 * pc.y() + J1 * pc.x(), -gain * ir,
+        -1.0f;
+    Hf.noalias() += (w * J) * J.transpose();
+    gf.noalias() += (w * r) * J;
+    if (++in_block == 256) {
+      out.H += Hf.cast<double>();
+      out.g += gf.cast<double>();
+      Hf.setZero();
+      gf.setZero();
+      in_block = 0;
+    }
+  }
+  out.H += Hf.cast<double>();
+  out.g += gf.cast<double>();
+}
+
+TrackingResult DirectTracker::track(const ReferenceFrame& reference, const image::Pyramid& current,
+                                    const geometry::SE3& T_cur_ref_init, float a_init, float b_init,
+                                    int finest_level) {
+  TrackingResult result;
+  result.T_cur_ref = T_cur_ref_init;
+  result.brightness_a = a_init;
+  result.brightness_b = b_init;
+  if (reference.numLevels() == 0 || reference.camera().width() != current.width() ||
+      reference.camera().height() != current.height()) {
+    result.failure = "frame size differs from the key-frame";
+    return result;
+  }
+  const int levels = std::min(reference.numLevels(), current.numLevels());
+  geometry::SE3 T = T_cur_ref_init;
+  double a = settings_.estimate_brightness ? a_init : 0.0, b = settings_.estimate_brightness ? b_init : 0.0;
+  Normal normal, trial;
+  for (int lvl = levels - 1; lvl >= finest_level; --lvl) {
+    const LevelPoints& pts = reference.level(lvl);
+    if (pts.size() < 10) continue;
+    const image::PyramidLevel& cur = current.level(lvl);
+    const LevelIntrinsics K = levelIntrinsics(reference.camera(), lvl);
+    auto eval = [&](const geometry::SE3& pose, double aa, double bb, Normal& out) {
+      evaluate(pts, cur, K, pose.rotationMatrix().cast<float>(), pose.translation().cast<float>(),
+               static_cast<float>(aa), static_cast<float>(bb), out);
+      // A weak Gaussian prior keeps (a, b) near 0 where the data cannot tell them from the pose.
+      if (settings_.estimate_brightness) {
+        const double wa = 1.0 / (settings_.brightness_sigma_a * settings_.brightness_sigma_a);
+        const double wb = 1.0 / (settings_.brightness_sigma_b * settings_.brightness_sigma_b);
+        out.H(6, 6) += wa;
+        out.H(7, 7) += wb;
+        out.g(6) += wa * aa;
+        out.g(7) += wb * bb;
+        out.cost += 0.5 * (wa * aa * aa + wb * bb * bb);
+      }
+    };
+    eval(T, a, b, normal);
+    double lambda = settings_.lambda_initial;
+    int it = 0;
+    const int max_it = settings_.max_iterations[static_cast<size_t>(std::min(lvl, 5))];
+    for (; it < max_it; ++it) {
+      if (normal.good < 6) break;
+      Eigen::Matrix<double, 8, 8> A = normal.H;
+      for (int d = 0; d < 8; ++d) A(d, d) *= 1.0 + lambda;
+      Eigen::Matrix<double, 8, 1> delta = Eigen::Matrix<double, 8, 1>::Zero();
+      if (settings_.estimate_brightness)
+        delta = -A.ldlt().solve(normal.g);
+      else
+        delta.head<6>() = -A.topLeftCorner<6, 6>().ldlt().solve(normal.g.head<6>());
+      if (!delta.allFinite()) break;
+      const geometry::SE3 T_new = geometry::SE3::exp(delta.head<6>()) * T;
+      const double a_new = settings_.estimate_brightness ? a + delta(6) : 0.0;
+      const double b_new = settings_.estimate_brightness ? b + delta(7) : 0.0;
+      eval(T_new, a_new, b_new, trial);
+      // Compare mean costs so a step that pushes points out of view is not rewarded.
+      const double old_mean = normal.cost / std::max(1, normal.inside);
+      const double new_mean = trial.cost / std::max(1, trial.inside);
+      if (new_mean <= old_mean && trial.inside >= normal.inside / 2) {
+        T = T_new;
+        a = a_new;
+        b = b_new;
+        std::swap(normal, trial);
+        lambda = lambda <= 0.0 ? 0.0 : lambda * 0.5;
+        if (delta.head<6>().norm() < settings_.convergence_eps) {
+          ++it;
+          break;
+        }
+      } else {
+        lambda = lambda <= 0.0 ? 1e-4 : lambda * 10.0;
+        if (lambda > 1e4) {
+          ++it;
+          break;
+        }
+      }
+    }
+    result.iterations[static_cast<size_t>(lvl)] = it;
+    if (lvl == finest_level) {
+      result.points_used = normal.inside;
+      result.usable_share = pts.size() ? static_cast<float>(normal.good) / static_cast<float>(pts.size()) : 0.0f;
+      result.residual_rms =
+          normal.weight_sum > 0 ? static_cast<float>(std::sqrt(normal.sq_res / normal.weight_sum)) : 1e9f;
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(normal.H.topLeftCorner<6, 6>());
+      const auto ev = es.eigenvalues();
+      result.hessian_condition = ev(5) > 0 ? std::max(0.0, ev(0)) / ev(5) : 0.0;
+    }
+  }
+  result.T_cur_ref = T;
+  result.brightness_a = static_cast<float>(a);
+  result.brightness_b = static_cast<float>(b);
+  if (!T.translation().allFinite() || !T.quaternion().coeffs().allFinite()) {
+    result.T_cur_ref = T_cur_ref_init;
+    result.failure = "diverged";
+  } else if (result.usable_share < settings_.min_usable_share) {
+    result.failure = "too few usable pixels";
+  } else if (result.residual_rms > settings_.max_residual_rms) {
+    result.failure = "residual too large";
+  } else if (result.hessian_condition < settings_.min_hessian_condition) {
+    result.failure = "motion not observable (ill-conditioned)";
+  } else {
+    result.ok = true;
+  }
+  return result;
+}
+
+}  // namespace cnnslam::tracking
