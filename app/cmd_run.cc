@@ -35,6 +35,10 @@ class RunRecorder : public publish::OutputSink {
   void onFrame(const publish::FrameReport& r) override {
     trajectory.push_back({r.timestamp_s, r.T_w_c});
     tracking_ms.push_back(r.tracking_ms);
+    if (r.tracked && !r.new_keyframe) {
+      usable_share.push_back(r.usable_share);
+      residual_rms.push_back(r.residual_rms);
+    }
     if (!r.tracked && !r.failure.empty()) {
       if (failures_logged_ < 5) spdlog::warn("frame {}: tracking failed: {}", r.index, r.failure);
       if (++failures_logged_ == 5) spdlog::warn("(further tracking failures are counted in the summary only)");
@@ -46,17 +50,19 @@ class RunRecorder : public publish::OutputSink {
   }
   data::Trajectory trajectory, keyframes;
   std::vector<int> keyframe_frames;
-  std::vector<double> tracking_ms;
+  std::vector<double> tracking_ms, usable_share, residual_rms;
 
  private:
   int failures_logged_ = 0;
 };
 
-double median(std::vector<double> v) {
+double percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
-  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
-  return v[v.size() / 2];
+  const auto k = static_cast<long>(q * static_cast<double>(v.size() - 1));
+  std::nth_element(v.begin(), v.begin() + k, v.end());
+  return v[static_cast<size_t>(k)];
 }
+double median(const std::vector<double>& v) { return percentile(v, 0.5); }
 }  // namespace
 
 void registerRun(CLI::App& root) {
@@ -168,6 +174,10 @@ void registerRun(CLI::App& root) {
     run["timing"] = {{"wall_s", wall_s},
                      {"fps", wall_s > 0 ? stats.frames / wall_s : 0.0},
                      {"tracking_ms_median", median(recorder.tracking_ms)}};
+    run["tracking_quality"] = {{"usable_share_p10", percentile(recorder.usable_share, 0.1)},
+                               {"usable_share_median", median(recorder.usable_share)},
+                               {"residual_rms_median", median(recorder.residual_rms)},
+                               {"residual_rms_p90", percentile(recorder.residual_rms, 0.9)}};
     run["keyframe_frames"] = recorder.keyframe_frames;
 
     std::printf("cnnslam run: %s\n", ended.c_str());

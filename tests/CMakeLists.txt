@@ -4,7 +4,7 @@ target_include_directories(cnnslam_test_support PUBLIC support)
 target_link_libraries(cnnslam_test_support PUBLIC GTest::gtest)
 
 # Tests mirror src/cnnslam: one folder a module.
-foreach(dir util geometry camera image data io synth eval app)
+foreach(dir util geometry camera image data io synth eval tracking system app)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

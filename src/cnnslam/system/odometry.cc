@@ -155,7 +155,7 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
   T_w_last_ = T_w_c;
   a_last_ = result.brightness_a;
   b_last_ = result.brightness_b;
-  if (settings_.keyframes.reason(result.T_cur_ref, active_->reference.meanDepth(), result.usable_share)) {
+  if (settings_.keyframes.reason(result.T_cur_ref, active_->reference.meanDepth(), result.inside_share)) {
     if (makeKeyframe(frame, image_proc_, T_w_c)) {
       report.new_keyframe = true;
       report.keyframe_id = active_->id;

@@ -1,19 +1,15 @@
+#ifndef SPDLOG_ACTIVE_LEVEL
+#define SPDLOG_ACTIVE_LEVEL SPDLOG_LEVEL_TRACE
+#endif
 #include "cnnslam/tracking/direct_tracker.h"
 
 #include <cmath>
 
 #include <Eigen/Eigenvalues>
+#include <spdlog/spdlog.h>
 
 namespace cnnslam::tracking {
 
-namespace {
-inline float bilinear(const float* img, int stride, float x, float y) {
-  const int ix = static_cast<int>(x), iy = static_cast<int>(y);
-  const float fx = x - ix, fy = y - iy;
-  const float* p = img + iy * stride + ix;
-  return (1 - fy) * ((1 - fx) * p[0] + fx * p[1]) + fy * ((1 - fx) * p[stride] + fx * p[stride + 1]);
-}
-}  // namespace
 
 void DirectTracker::evaluate(const LevelPoints& pts, const image::PyramidLevel& cur, const LevelIntrinsics& K,
                              const Eigen::Matrix3f& R, const Eigen::Vector3f& t, float a, float b,
@@ -22,11 +18,6 @@ void DirectTracker::evaluate(const LevelPoints& pts, const image::PyramidLevel& 
   out.g.setZero();
   out.cost = out.sq_res = out.weight_sum = 0;
   out.inside = out.good = 0;
-  const float* I = cur.intensity.ptr<float>();
-  const float* GX = cur.grad_x.ptr<float>();
-  const float* GY = cur.grad_y.ptr<float>();
-  const int stride = static_cast<int>(cur.intensity.step1());
-  const float max_x = static_cast<float>(K.width) - 2.001f, max_y = static_cast<float>(K.height) - 2.001f;
   const float gain = std::exp(a);
   const float sigma_i2 = settings_.image_noise_sigma * settings_.image_noise_sigma;
   const float k = settings_.huber_k;
@@ -36,28 +27,12 @@ void DirectTracker::evaluate(const LevelPoints& pts, const image::PyramidLevel& 
   int in_block = 0;
   const size_t n = pts.size();
   for (size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3f pc = R * pts.p_ref[i] + t;
-    if (pc.z() <= 1e-3f) continue;
-    const float iz = 1.0f / pc.z();
-    const float u = K.fx * pc.x() * iz + K.cx;
-    const float v = K.fy * pc.y() * iz + K.cy;
-    if (!(u >= 1.0f && v >= 1.0f && u <= max_x && v <= max_y)) continue;
+    WarpResidual wr;
+    if (!warpResidual(pts.p_ref[i], pts.intensity[i], cur, K, R, t, gain, b, wr)) continue;
     ++out.inside;
-    const float ic = bilinear(I, stride, u, v);
-    const float gx = bilinear(GX, stride, u, v) * K.fx;
-    const float gy = bilinear(GY, stride, u, v) * K.fy;
-    const float ir = pts.intensity[i];
-    const float r = ic - (gain * ir + b);
-    // Jacobian of the projection w.r.t. the point, contracted with the gradient: d r / d p_c.
-    const float J0 = gx * iz;
-    const float J1 = gy * iz;
-    const float J2 = -(J0 * pc.x() + J1 * pc.y()) * iz;
+    const float r = wr.r;
     // Residual variance: image noise on both images plus the reference inverse-depth uncertainty.
-    // p_c(rho) = R x / rho + t with x = p_ref * rho  =>  d p_c / d rho = -(p_c - t) / rho.
-    const float rho = 1.0f / pts.p_ref[i].z();
-    const Eigen::Vector3f dp = -(pc - t) / rho;
-    const float dr_drho = J0 * dp.x() + J1 * dp.y() + J2 * dp.z();
-    const float var = 2.0f * sigma_i2 + dr_drho * dr_drho * pts.inv_depth_var[i];
+    const float var = 2.0f * sigma_i2 + wr.dr_drho * wr.dr_drho * pts.inv_depth_var[i];
     const float inv_sigma = 1.0f / std::sqrt(var);
     const float rn = std::abs(r) * inv_sigma;
     const float huber_w = rn <= k ? 1.0f : k / rn;
@@ -66,9 +41,7 @@ void DirectTracker::evaluate(const LevelPoints& pts, const image::PyramidLevel& 
     out.sq_res += huber_w * r * r;
     out.weight_sum += huber_w;
     if (huber_w > 0.5f) ++out.good;
-    Eigen::Matrix<float, 8, 1> J;
-    J << J0, J1, J2, -J1 * pc.z() + J2 * pc.y(), J0 * pc.z() - J2 * pc.x(), -J0 * pc.y() + J1 * pc.x(), -gain * ir,
-        -1.0f;
+    const Eigen::Matrix<float, 8, 1>& J = wr.J;
     Hf.noalias() += (w * J) * J.transpose();
     gf.noalias() += (w * r) * J;
     if (++in_block == 256) {
@@ -158,9 +131,14 @@ TrackingResult DirectTracker::track(const ReferenceFrame& reference, const image
       }
     }
     result.iterations[static_cast<size_t>(lvl)] = it;
+    SPDLOG_TRACE("track level {}: {} points, {} it, inside {}, good {}, mean cost {:.3f}, t [{:.4f} {:.4f} {:.4f}] "
+                 "rot {:.3f} deg, a {:.4f} b {:.3f}", lvl, pts.size(), it, normal.inside, normal.good,
+                 normal.cost / std::max(1, normal.inside), T.translation().x(), T.translation().y(),
+                 T.translation().z(), T.so3().log().norm() * 57.2958, a, b);
     if (lvl == finest_level) {
       result.points_used = normal.inside;
       result.usable_share = pts.size() ? static_cast<float>(normal.good) / static_cast<float>(pts.size()) : 0.0f;
+      result.inside_share = pts.size() ? static_cast<float>(normal.inside) / static_cast<float>(pts.size()) : 0.0f;
       result.residual_rms =
           normal.weight_sum > 0 ? static_cast<float>(std::sqrt(normal.sq_res / normal.weight_sum)) : 1e9f;
       Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(normal.H.topLeftCorner<6, 6>());

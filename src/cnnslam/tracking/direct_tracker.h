@@ -25,8 +25,10 @@ struct TrackerSettings {
   double convergence_eps = 1e-5;          // stop when the update is this small (rad / relative m)
   double lambda_initial = 0.0;            // LM damping (0 = plain Gauss-Newton until a step fails)
   // Quality thresholds for "lost".
-  float min_usable_share = 0.3f;          // share of reference points that project inside with weight > 0.5
-  float max_residual_rms = 30.0f;         // grey levels, at the finest level
+  // Measured: on 7-Scenes (Kinect) correct alignments have usable share 0.63 (10th percentile) and residual rms
+  // 11.6 (90th percentile); a converged wrong alignment of rendered views has rms 18-20 at share ~0.57.
+  float min_usable_share = 0.4f;          // share of reference points that project inside with weight > 0.5
+  float max_residual_rms = 15.0f;         // grey levels, at the finest level
   double min_hessian_condition = 1e-7;    // min/max eigenvalue ratio of the pose block
 };
 
@@ -34,7 +36,8 @@ struct TrackingResult {
   geometry::SE3 T_cur_ref;      // maps key-frame points into the current frame
   float brightness_a = 0.0f;    // I_cur ~= exp(a) I_ref + b
   float brightness_b = 0.0f;
-  float usable_share = 0.0f;    // at the finest level
+  float usable_share = 0.0f;    // at the finest level: points inside with Huber weight > 0.5, over all points
+  float inside_share = 0.0f;    // at the finest level: points that project inside the image (geometric overlap)
   float residual_rms = 0.0f;    // grey levels, finest level, inliers weighted
   double hessian_condition = 0.0;
   std::array<int, 6> iterations{};  // per level
@@ -42,6 +45,50 @@ struct TrackingResult {
   bool ok = false;
   const char* failure = "";     // why not ok
 };
+
+// One reference point's photometric residual r = I_cur(w(p)) - (e^a I_ref + b) at pose (R, t), its
+// Jacobian J = dr/d[delta(6) (left-multiplied twist [rho; phi]), a, b], and dr/d(inverse depth of p_ref).
+// Returns false when the point falls behind the camera or outside the image (with a bilinear margin).
+// Shared by the tracker's hot loop (inlined) and the tests that check J against numeric derivatives.
+inline float bilinearSample(const float* img, int stride, float x, float y) {
+  const int ix = static_cast<int>(x), iy = static_cast<int>(y);
+  const float fx = x - ix, fy = y - iy;
+  const float* p = img + iy * stride + ix;
+  return (1 - fy) * ((1 - fx) * p[0] + fx * p[1]) + fy * ((1 - fx) * p[stride] + fx * p[stride + 1]);
+}
+
+struct WarpResidual {
+  float r = 0;
+  Eigen::Matrix<float, 8, 1> J;
+  float dr_drho = 0;
+};
+
+inline bool warpResidual(const Eigen::Vector3f& p_ref, float i_ref, const image::PyramidLevel& cur,
+                         const LevelIntrinsics& K, const Eigen::Matrix3f& R, const Eigen::Vector3f& t, float gain,
+                         float b, WarpResidual& out) {
+  const Eigen::Vector3f pc = R * p_ref + t;
+  if (pc.z() <= 1e-3f) return false;
+  const float iz = 1.0f / pc.z();
+  const float u = K.fx * pc.x() * iz + K.cx;
+  const float v = K.fy * pc.y() * iz + K.cy;
+  const float max_x = static_cast<float>(K.width) - 2.001f, max_y = static_cast<float>(K.height) - 2.001f;
+  if (!(u >= 1.0f && v >= 1.0f && u <= max_x && v <= max_y)) return false;
+  const int stride = static_cast<int>(cur.intensity.step1());
+  const float ic = bilinearSample(cur.intensity.ptr<float>(), stride, u, v);
+  const float gx = bilinearSample(cur.grad_x.ptr<float>(), stride, u, v) * K.fx;
+  const float gy = bilinearSample(cur.grad_y.ptr<float>(), stride, u, v) * K.fy;
+  out.r = ic - (gain * i_ref + b);
+  // Gradient times the projection Jacobian: dr/dp_c; rotation columns are dr/dp_c * (-[p_c]x).
+  const float J0 = gx * iz;
+  const float J1 = gy * iz;
+  const float J2 = -(J0 * pc.x() + J1 * pc.y()) * iz;
+  out.J << J0, J1, J2, -J1 * pc.z() + J2 * pc.y(), J0 * pc.z() - J2 * pc.x(), -J0 * pc.y() + J1 * pc.x(),
+      -gain * i_ref, -1.0f;
+  // p_c(rho) = R x / rho + t with x = p_ref * rho, so dp_c/drho = -(p_c - t) / rho = -(p_c - t) * z_ref.
+  const Eigen::Vector3f dp = -(pc - t) * p_ref.z();
+  out.dr_drho = J0 * dp.x() + J1 * dp.y() + J2 * dp.z();
+  return true;
+}
 
 class DirectTracker {
  public:

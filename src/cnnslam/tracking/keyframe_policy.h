@@ -8,7 +8,7 @@ namespace cnnslam::tracking {
 struct KeyframePolicy {
   double max_relative_translation = 0.15;  // |t_kf_cur| / mean key-frame depth
   double max_rotation_deg = 15.0;
-  double min_overlap = 0.6;                // share of key-frame points still usable in the current frame
+  double min_overlap = 0.7;                // share of key-frame points that still project into the current frame
 
   // Which of the criteria asks for a new key-frame; nullptr when none does.
   const char* reason(const geometry::SE3& T_cur_kf, double mean_depth_m, double overlap) const {

@@ -1,0 +1,1 @@
+cnnslam_test(test_tracking SOURCES test_direct_tracker.cc DEPS cnnslam_tracking cnnslam_synth)

@@ -1,0 +1,262 @@
+// The direct tracker on rendered pairs with exact ground truth (synth module).
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include <opencv2/imgproc.hpp>
+
+#include <spdlog/spdlog.h>
+
+#include "cnnslam/synth/renderer.h"
+#include "cnnslam/synth/scene.h"
+#include "cnnslam/synth/trajectory_gen.h"
+#include "cnnslam/tracking/direct_tracker.h"
+#include "cnnslam/tracking/keyframe_policy.h"
+
+using namespace cnnslam;
+using geometry::SE3;
+
+namespace {
+const camera::PinholeCamera kCam(320, 240, 262.5, 262.5, 159.5, 119.5);
+
+struct View {
+  cv::Mat gray;
+  cv::Mat depth_m;
+  SE3 T_w_c;
+};
+
+View renderView(const synth::Scene& scene, const SE3& T_w_c) {
+  const synth::RenderOutput out = synth::render(scene, kCam, T_w_c);
+  View v;
+  cv::cvtColor(out.bgr, v.gray, cv::COLOR_BGR2GRAY);
+  v.depth_m = out.depth_m;
+  v.T_w_c = T_w_c;
+  return v;
+}
+
+class TrackerTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    scene_ = new synth::Scene(synth::Scene::generate(7));
+    motion_ = new synth::CameraMotion(synth::CameraMotion::create(*scene_, synth::MotionKind::Handheld, 10.0, 7));
+  }
+  static void TearDownTestSuite() {
+    delete scene_;
+    delete motion_;
+  }
+  void SetUp() override {
+    ref_view_ = renderView(*scene_, motion_->poseAt(2.0));
+    ref_pyr_ = std::make_unique<image::Pyramid>(320, 240, 4);
+    ref_pyr_->build(ref_view_.gray);
+    reference_.build(*ref_pyr_, kCam, ref_view_.depth_m, cv::Mat());
+    cur_pyr_ = std::make_unique<image::Pyramid>(320, 240, 4);
+  }
+  // Tracks the view at `T_w_c` from `init` (T_cur_ref guess); returns the result and the true T_cur_ref.
+  tracking::TrackingResult trackTo(const View& cur, const SE3& init, SE3* truth = nullptr) {
+    cur_pyr_->build(cur.gray);
+    if (truth) *truth = cur.T_w_c.inverse() * ref_view_.T_w_c;
+    return tracker_.track(reference_, *cur_pyr_, init);
+  }
+  static double transErr(const SE3& a, const SE3& b) { return (a.inverse() * b).translation().norm(); }
+  static double rotErrDeg(const SE3& a, const SE3& b) { return (a.inverse() * b).so3().log().norm() * 180 / M_PI; }
+
+  static synth::Scene* scene_;
+  static synth::CameraMotion* motion_;
+  View ref_view_;
+  std::unique_ptr<image::Pyramid> ref_pyr_, cur_pyr_;
+  tracking::ReferenceFrame reference_;
+  tracking::DirectTracker tracker_;
+};
+synth::Scene* TrackerTest::scene_ = nullptr;
+synth::CameraMotion* TrackerTest::motion_ = nullptr;
+}  // namespace
+
+TEST_F(TrackerTest, SelectsSpreadHighGradientPoints) {
+  EXPECT_GT(reference_.level(0).size(), 1000u);
+  EXPECT_LE(reference_.level(0).size(), 3100u);
+  for (int l = 1; l < reference_.numLevels(); ++l) EXPECT_GT(reference_.level(l).size(), 100u) << "level " << l;
+  // Spread: every quadrant of the image has points.
+  int quadrant[4] = {0, 0, 0, 0};
+  for (const auto& uv : reference_.level(0).uv) ++quadrant[(uv.x() > 160) + 2 * (uv.y() > 120)];
+  for (int q : quadrant) EXPECT_GT(q, 50);
+  EXPECT_GT(reference_.meanDepth(), 0.3);
+}
+
+TEST(WarpResidual, JacobianMatchesNumericDerivative) {
+  // A smooth image, so central-difference gradients are the true derivative and the comparison is exact
+  // to first order (on rendered edges bilinear interpolation makes the local slope piecewise constant).
+  cv::Mat img(240, 320, CV_32F);
+  for (int y = 0; y < 240; ++y)
+    for (int x = 0; x < 320; ++x)
+      img.at<float>(y, x) = 128 + 60 * std::sin(x / 25.0f) * std::cos(y / 30.0f) + 30 * std::sin((x + y) / 40.0f);
+  image::Pyramid pyr(320, 240, 3);
+  pyr.build(img);
+  const SE3 T(geometry::SO3::exp(Eigen::Vector3d(0.02, -0.03, 0.01)), Eigen::Vector3d(0.05, -0.02, 0.03));
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> ux(40, 280), uy(40, 200), uz(1.0f, 4.0f), ui(20, 230);
+  for (int lvl : {0, 1}) {
+    const auto K = tracking::levelIntrinsics(kCam, lvl);
+    const auto& L = pyr.level(lvl);
+    int checked = 0;
+    std::vector<std::pair<Eigen::Matrix<double, 9, 1>, Eigen::Matrix<double, 9, 1>>> pairs;
+    for (int trial = 0; trial < 60; ++trial) {
+      const float z = uz(rng);
+      const Eigen::Vector3f p((ux(rng) / (1 << lvl) - K.cx) / K.fx * z, (uy(rng) / (1 << lvl) - K.cy) / K.fy * z, z);
+      const float i_ref = ui(rng), gain = 1.1f, b = 3.0f;
+      tracking::WarpResidual w0;
+      if (!tracking::warpResidual(p, i_ref, L, K, T.rotationMatrix().cast<float>(), T.translation().cast<float>(),
+                                  gain, b, w0))
+        continue;
+      Eigen::Matrix<double, 9, 1> numeric, analytic;
+      analytic << w0.J.cast<double>(), w0.dr_drho;
+      bool ok = true;
+      for (int d = 0; d < 9; ++d) {
+        // Steps of one to two pixels of image motion: the numeric slope then spans several bilinear cells.
+        const double h = d < 3 ? 1e-2 : d < 6 ? 5e-3 : d < 8 ? 1e-3 : 5e-3;
+        auto eval = [&](double s) {
+          Eigen::Matrix<double, 6, 1> xi = Eigen::Matrix<double, 6, 1>::Zero();
+          float g = gain, bb = b;
+          Eigen::Vector3f pp = p;
+          if (d < 6) xi(d) = s;
+          else if (d == 6) g = gain * std::exp(static_cast<float>(s));
+          else if (d == 7) bb = b + static_cast<float>(s);
+          else pp = p / (1.0f + static_cast<float>(s) * p.z());  // inverse depth 1/z + s, same ray
+          const SE3 Tp = SE3::exp(xi) * T;
+          tracking::WarpResidual w;
+          ok = ok && tracking::warpResidual(pp, i_ref, L, K, Tp.rotationMatrix().cast<float>(),
+                                            Tp.translation().cast<float>(), g, bb, w);
+          return static_cast<double>(w.r);
+        };
+        numeric(d) = (eval(h) - eval(-h)) / (2 * h);
+      }
+      if (!ok) continue;
+      pairs.emplace_back(analytic, numeric);
+      ++checked;
+    }
+    EXPECT_GT(checked, 40);
+    // Bilinearly interpolated central differences are not exactly the slope of the bilinear surface, so a
+    // few percent of the typical magnitude remain; a wrong sign, axis or factor gives errors of order 100%.
+    std::vector<double> pose_norms, rho_norms;
+    for (const auto& [an, nu] : pairs) {
+      pose_norms.push_back(nu.head<6>().norm());
+      rho_norms.push_back(std::abs(nu(8)));
+    }
+    std::sort(pose_norms.begin(), pose_norms.end());
+    std::sort(rho_norms.begin(), rho_norms.end());
+    const double pose_scale = pose_norms[pose_norms.size() / 2], rho_scale = rho_norms[rho_norms.size() / 2];
+    for (const auto& [an, nu] : pairs) {
+      EXPECT_LT((an - nu).head<6>().norm(), 0.08 * std::max(nu.head<6>().norm(), pose_scale))
+          << "level " << lvl << "\nanalytic " << an.transpose() << "\nnumeric  " << nu.transpose();
+      EXPECT_NEAR(an(6), nu(6), 1e-2 * std::abs(nu(6)));
+      EXPECT_NEAR(an(7), nu(7), 1e-2);
+      EXPECT_NEAR(an(8), nu(8), 0.08 * std::max(std::abs(nu(8)), rho_scale));
+    }
+  }
+}
+
+TEST_F(TrackerTest, RecoversKnownMotionFromIdentity) {
+  SE3 truth;
+  const View cur = renderView(*scene_, motion_->poseAt(2.1));
+  const auto r = trackTo(cur, SE3(), &truth);
+  ASSERT_TRUE(r.ok) << r.failure;
+  EXPECT_GT(truth.translation().norm(), 0.01) << "the test needs real motion";
+  EXPECT_LT(transErr(r.T_cur_ref, truth), 0.002);
+  EXPECT_LT(rotErrDeg(r.T_cur_ref, truth), 0.1);
+  EXPECT_GT(r.usable_share, 0.8f);
+  EXPECT_LT(r.residual_rms, 5.0f);
+  EXPECT_GT(r.iterations[3], 0);
+}
+
+TEST_F(TrackerTest, ConvergesFromAPerturbedStart) {
+  SE3 truth;
+  const View cur = renderView(*scene_, motion_->poseAt(2.05));
+  cur_pyr_->build(cur.gray);
+  truth = cur.T_w_c.inverse() * ref_view_.T_w_c;
+  Eigen::Matrix<double, 6, 1> xi;
+  xi << 0.03, -0.02, 0.02, 0.02, -0.025, 0.015;  // 4 cm and about 2 degrees off
+  const auto r = tracker_.track(reference_, *cur_pyr_, SE3::exp(xi) * truth);
+  ASSERT_TRUE(r.ok) << r.failure;
+  EXPECT_LT(transErr(r.T_cur_ref, truth), 0.002);
+  EXPECT_LT(rotErrDeg(r.T_cur_ref, truth), 0.1);
+}
+
+TEST_F(TrackerTest, PureRotation) {
+  const SE3 T_w_ref = ref_view_.T_w_c;
+  // Pan by 2.5 degrees about the camera's vertical axis, no translation, from the identity (the basin of
+  // convergence from a zero-motion guess is about 3 degrees here: 75 degrees per second at 30 Hz).
+  {
+    const SE3 rot(geometry::SO3::exp(Eigen::Vector3d(0.01, 2.5 * M_PI / 180, 0.0)), Eigen::Vector3d::Zero());
+    const View cur = renderView(*scene_, T_w_ref * rot);
+    SE3 truth;
+    const auto r = trackTo(cur, SE3(), &truth);
+    ASSERT_TRUE(r.ok) << r.failure;
+    EXPECT_LT(transErr(r.T_cur_ref, truth), 0.003);
+    EXPECT_LT(rotErrDeg(r.T_cur_ref, truth), 0.1);
+  }
+  // 12 degrees away from the key-frame, from a guess 1 degree off (what the constant-velocity model gives).
+  {
+    const SE3 rot(geometry::SO3::exp(Eigen::Vector3d(0.02, 12.0 * M_PI / 180, 0.01)), Eigen::Vector3d::Zero());
+    const View cur = renderView(*scene_, T_w_ref * rot);
+    SE3 truth;
+    cur_pyr_->build(cur.gray);
+    truth = cur.T_w_c.inverse() * T_w_ref;
+    const SE3 guess = SE3(geometry::SO3::exp(Eigen::Vector3d(0, 1.0 * M_PI / 180, 0)), Eigen::Vector3d::Zero()) * truth;
+    const auto r = tracker_.track(reference_, *cur_pyr_, guess);
+    ASSERT_TRUE(r.ok) << r.failure;
+    EXPECT_LT(transErr(r.T_cur_ref, truth), 0.005);
+    EXPECT_LT(rotErrDeg(r.T_cur_ref, truth), 0.1);
+  }
+}
+
+TEST_F(TrackerTest, AffineBrightnessChange) {
+  View cur = renderView(*scene_, motion_->poseAt(2.1));
+  // The rendered views alone already fit a small gain/offset (anti-aliased texture seen at another
+  // distance is not exactly the same), so the change is measured against that baseline.
+  const auto base = trackTo(cur, SE3());
+  ASSERT_TRUE(base.ok) << base.failure;
+  cur.gray.convertTo(cur.gray, CV_8U, 0.7, 12.0);  // darker, with an offset
+  SE3 truth;
+  const auto r = trackTo(cur, SE3(), &truth);
+  ASSERT_TRUE(r.ok) << r.failure;
+  EXPECT_LT(transErr(r.T_cur_ref, truth), 0.003);
+  EXPECT_NEAR(r.brightness_a - base.brightness_a, std::log(0.7), 0.03);
+  // Without the brightness model the same pair is tracked worse (or lost).
+  tracking::TrackerSettings s;
+  s.estimate_brightness = false;
+  tracking::DirectTracker plain(s);
+  const auto r2 = plain.track(reference_, *cur_pyr_, SE3());
+  EXPECT_TRUE(!r2.ok || transErr(r2.T_cur_ref, truth) > transErr(r.T_cur_ref, truth));
+}
+
+TEST_F(TrackerTest, BadFramesFailCleanly) {
+  // All black: nothing to align.
+  View black{cv::Mat(240, 320, CV_8UC1, cv::Scalar(0)), cv::Mat(), SE3()};
+  const auto r = trackTo(black, SE3());
+  EXPECT_FALSE(r.ok);
+  EXPECT_TRUE(r.T_cur_ref.translation().allFinite());
+  // A view of somewhere else entirely.
+  const View far = renderView(*scene_, motion_->poseAt(8.0) * SE3(geometry::SO3::exp(Eigen::Vector3d(0, M_PI, 0)),
+                                                                 Eigen::Vector3d::Zero()));
+  EXPECT_FALSE(trackTo(far, SE3()).ok);
+  // Another frame size.
+  image::Pyramid small(160, 120, 4);
+  small.build(cv::Mat(120, 160, CV_8UC1, cv::Scalar(50)));
+  const auto r3 = tracker_.track(reference_, small, SE3());
+  EXPECT_FALSE(r3.ok);
+  EXPECT_STREQ(r3.failure, "frame size differs from the key-frame");
+  // No valid depth at all: the reference has no points and tracking reports failure.
+  tracking::ReferenceFrame empty;
+  empty.build(*ref_pyr_, kCam, cv::Mat(240, 320, CV_32F, cv::Scalar(std::nanf(""))), cv::Mat());
+  EXPECT_EQ(empty.totalPoints(), 0u);
+  EXPECT_FALSE(tracker_.track(empty, *ref_pyr_, SE3()).ok);
+}
+
+TEST(KeyframePolicy, DistanceRotationOverlap) {
+  tracking::KeyframePolicy p;
+  EXPECT_EQ(p.reason(SE3(), 2.0, 1.0), nullptr);
+  EXPECT_STREQ(p.reason(SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.4, 0, 0)), 2.0, 1.0), "translation");
+  EXPECT_EQ(p.reason(SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.2, 0, 0)), 2.0, 1.0), nullptr);
+  EXPECT_STREQ(p.reason(SE3(geometry::SO3::exp(Eigen::Vector3d(0, 0.3, 0)), Eigen::Vector3d::Zero()), 2.0, 1.0),
+               "rotation");
+  EXPECT_STREQ(p.reason(SE3(), 2.0, 0.3), "overlap");
+}
