@@ -40,7 +40,9 @@ class RunRecorder : public publish::OutputSink {
       residual_rms.push_back(r.residual_rms);
     }
     if (!r.tracked && !r.failure.empty()) {
-      if (failures_logged_ < 5) spdlog::warn("frame {}: tracking failed: {}", r.index, r.failure);
+      if (failures_logged_ < 5)
+        spdlog::warn("frame {}: tracking failed: {} (usable {:.2f}, residual rms {:.1f})", r.index, r.failure,
+                     r.usable_share, r.residual_rms);
       if (++failures_logged_ == 5) spdlog::warn("(further tracking failures are counted in the summary only)");
     }
   }
@@ -71,6 +73,7 @@ void registerRun(CLI::App& root) {
     std::string dataset, video, calib, out, depth_source = "cnn";
     int camera = -1, max_frames = -1, width = 320, height = 240, levels = 4;
     bool no_progress = false, sequential = true;
+    tracking::KeyframePolicy keyframes;
   };
   auto args = std::make_shared<Args>();
   auto* src = cmd->add_option_group("input", "Where frames come from (one of)");
@@ -88,6 +91,14 @@ void registerRun(CLI::App& root) {
   cmd->add_option("--width", args->width, "Processing width")->capture_default_str();
   cmd->add_option("--height", args->height, "Processing height")->capture_default_str();
   cmd->add_option("--levels", args->levels, "Pyramid levels")->capture_default_str();
+  cmd->add_option("--kf-translation", args->keyframes.max_relative_translation,
+                  "New key-frame when translation / mean depth exceeds this")
+      ->capture_default_str();
+  cmd->add_option("--kf-rotation", args->keyframes.max_rotation_deg, "New key-frame beyond this rotation (degrees)")
+      ->capture_default_str();
+  cmd->add_option("--kf-overlap", args->keyframes.min_overlap,
+                  "New key-frame when fewer key-frame points than this share project into the frame")
+      ->capture_default_str();
   cmd->add_flag("--no-progress", args->no_progress, "No progress bar");
   cmd->add_flag("--sequential", args->sequential, "Deterministic single-threaded processing (the only mode so far)");
 
@@ -130,6 +141,7 @@ void registerRun(CLI::App& root) {
     settings.width = args->width;
     settings.height = args->height;
     settings.pyramid_levels = args->levels;
+    settings.keyframes = args->keyframes;
     RunRecorder recorder;
     system::SensorDepthSource depth_source;
     system::Odometry odometry(source->camera(), settings, depth_source, recorder);

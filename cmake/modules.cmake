@@ -35,8 +35,8 @@ function(cnnslam_module name)
 endfunction()
 
 # cnnslam_test(NAME SOURCES ... DEPS ...): one gtest executable registered with ctest.
-# Tests find ../shared through CNNSLAM_SHARED_DIR and the CLI through CNNSLAM_BIN (a plain path, so that
-# only the tests that run the CLI depend on it: they add_dependencies(test cnnslam_cli) themselves).
+# Tests find ../shared through CNNSLAM_SHARED_DIR and the CLI through CNNSLAM_BIN (default: the build's
+# app/cnnslam, compiled into test_support; only tests that run the CLI add_dependencies on cnnslam_cli).
 function(cnnslam_test name)
   cmake_parse_arguments(T "" "" "SOURCES;DEPS" ${ARGN})
   cnnslam_sources_present(present ${T_SOURCES})
@@ -53,5 +53,5 @@ function(cnnslam_test name)
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_DEPS} cnnslam_test_support GTest::gtest GTest::gtest_main)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-    PROPERTIES ENVIRONMENT "CNNSLAM_SHARED_DIR=${PROJECT_SOURCE_DIR}/../shared;CNNSLAM_BIN=${PROJECT_BINARY_DIR}/app/cnnslam")
+    PROPERTIES ENVIRONMENT "CNNSLAM_SHARED_DIR=${PROJECT_SOURCE_DIR}/../shared")
 endfunction()

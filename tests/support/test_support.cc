@@ -56,7 +56,7 @@ CommandResult runShell(const std::string& command) {
 
 CommandResult runCli(const std::string& args) {
   const char* bin = std::getenv("CNNSLAM_BIN");
-  if (!bin) throw std::runtime_error("CNNSLAM_BIN is not set (run the tests through ctest)");
+  if (!bin) bin = CNNSLAM_BIN_DEFAULT;
   return runShell(std::string("'") + bin + "' " + args + " </dev/null");
 }
 

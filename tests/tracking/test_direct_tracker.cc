@@ -234,10 +234,16 @@ TEST_F(TrackerTest, BadFramesFailCleanly) {
   const auto r = trackTo(black, SE3());
   EXPECT_FALSE(r.ok);
   EXPECT_TRUE(r.T_cur_ref.translation().allFinite());
-  // A view of somewhere else entirely.
+  // A view of somewhere else entirely converges to something, but with a residual far above that of the
+  // sequence's good frames.
+  const auto good = trackTo(renderView(*scene_, motion_->poseAt(2.1)), SE3());
+  ASSERT_TRUE(good.ok);
   const View far = renderView(*scene_, motion_->poseAt(8.0) * SE3(geometry::SO3::exp(Eigen::Vector3d(0, M_PI, 0)),
                                                                  Eigen::Vector3d::Zero()));
-  EXPECT_FALSE(trackTo(far, SE3()).ok);
+  cur_pyr_->build(far.gray);
+  const auto wrong = tracker_.track(reference_, *cur_pyr_, SE3(), 0, 0, good.residual_rms);
+  EXPECT_FALSE(wrong.ok);
+  EXPECT_GT(wrong.residual_rms, 2.5f * good.residual_rms);
   // Another frame size.
   image::Pyramid small(160, 120, 4);
   small.build(cv::Mat(120, 160, CV_8UC1, cv::Scalar(50)));
@@ -255,7 +261,7 @@ TEST(KeyframePolicy, DistanceRotationOverlap) {
   tracking::KeyframePolicy p;
   EXPECT_EQ(p.reason(SE3(), 2.0, 1.0), nullptr);
   EXPECT_STREQ(p.reason(SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.4, 0, 0)), 2.0, 1.0), "translation");
-  EXPECT_EQ(p.reason(SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.2, 0, 0)), 2.0, 1.0), nullptr);
+  EXPECT_EQ(p.reason(SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.15, 0, 0)), 2.0, 1.0), nullptr);
   EXPECT_STREQ(p.reason(SE3(geometry::SO3::exp(Eigen::Vector3d(0, 0.3, 0)), Eigen::Vector3d::Zero()), 2.0, 1.0),
                "rotation");
   EXPECT_STREQ(p.reason(SE3(), 2.0, 0.3), "overlap");

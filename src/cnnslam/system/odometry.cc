@@ -125,7 +125,7 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
   }
 
   auto attempt = [&](const Keyframe& kf, const geometry::SE3& T_w_init) {
-    return tracker_.track(kf.reference, *current_, T_w_init.inverse() * kf.T_w_kf, a_last_, b_last_);
+    return tracker_.track(kf.reference, *current_, T_w_init.inverse() * kf.T_w_kf, a_last_, b_last_, typical_rms_);
   };
   tracking::TrackingResult result = attempt(*active_, T_w_pred);
   if (!result.ok) result = attempt(*active_, T_w_last_);  // the constant-velocity guess may be what failed
@@ -155,6 +155,8 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
   T_w_last_ = T_w_c;
   a_last_ = result.brightness_a;
   b_last_ = result.brightness_b;
+  // Slow running mean: blur and noise change over seconds, a wrong alignment jumps at once.
+  typical_rms_ = typical_rms_ == 0 ? result.residual_rms : 0.95f * typical_rms_ + 0.05f * result.residual_rms;
   if (settings_.keyframes.reason(result.T_cur_ref, active_->reference.meanDepth(), result.inside_share)) {
     if (makeKeyframe(frame, image_proc_, T_w_c)) {
       report.new_keyframe = true;

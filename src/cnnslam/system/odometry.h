@@ -87,6 +87,7 @@ class Odometry {
   std::deque<std::shared_ptr<Keyframe>> recent_;  // for recovery
   geometry::SE3 T_w_last_, T_last_prev_;          // last pose and the last inter-frame motion (velocity)
   float a_last_ = 0, b_last_ = 0;
+  float typical_rms_ = 0;                         // running mean of the residual rms of good frames
   bool have_last_ = false;
   int next_keyframe_id_ = 0;
   OdometryStats stats_;

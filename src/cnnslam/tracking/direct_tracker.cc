@@ -58,7 +58,7 @@ void DirectTracker::evaluate(const LevelPoints& pts, const image::PyramidLevel& 
 
 TrackingResult DirectTracker::track(const ReferenceFrame& reference, const image::Pyramid& current,
                                     const geometry::SE3& T_cur_ref_init, float a_init, float b_init,
-                                    int finest_level) {
+                                    float typical_rms, int finest_level) {
   TrackingResult result;
   result.T_cur_ref = T_cur_ref_init;
   result.brightness_a = a_init;
@@ -156,6 +156,8 @@ TrackingResult DirectTracker::track(const ReferenceFrame& reference, const image
     result.failure = "too few usable pixels";
   } else if (result.residual_rms > settings_.max_residual_rms) {
     result.failure = "residual too large";
+  } else if (typical_rms > 0 && result.residual_rms > settings_.max_residual_ratio * typical_rms) {
+    result.failure = "residual much larger than on recent frames";
   } else if (result.hessian_condition < settings_.min_hessian_condition) {
     result.failure = "motion not observable (ill-conditioned)";
   } else {

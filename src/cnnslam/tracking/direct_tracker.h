@@ -25,10 +25,12 @@ struct TrackerSettings {
   double convergence_eps = 1e-5;          // stop when the update is this small (rad / relative m)
   double lambda_initial = 0.0;            // LM damping (0 = plain Gauss-Newton until a step fails)
   // Quality thresholds for "lost".
-  // Measured: on 7-Scenes (Kinect) correct alignments have usable share 0.63 (10th percentile) and residual rms
-  // 11.6 (90th percentile); a converged wrong alignment of rendered views has rms 18-20 at share ~0.57.
+  // Measured: on 7-Scenes (Kinect) correct alignments have usable share 0.56 (10th percentile) and residual rms
+  // 12.3 (90th percentile), blurred frames up to 15.7; a converged wrong alignment of rendered views has
+  // rms 18-20 (good ones 5) at share ~0.57: hence the relative test below.
   float min_usable_share = 0.4f;          // share of reference points that project inside with weight > 0.5
-  float max_residual_rms = 15.0f;         // grey levels, at the finest level
+  float max_residual_rms = 25.0f;         // grey levels, at the finest level: garbage, whatever the sequence
+  float max_residual_ratio = 1.8f;        // vs the caller's typical rms of good frames, when it gives one
   double min_hessian_condition = 1e-7;    // min/max eigenvalue ratio of the pose block
 };
 
@@ -98,9 +100,11 @@ class DirectTracker {
   // Tracks `current` (same size and level count as the key-frame's pyramid) against `reference`,
   // starting from T_cur_ref_init (a constant-velocity prediction, say). Never throws on bad image content:
   // an all-black frame, a frame with no overlap or no valid reference depth gives ok = false.
+  // `typical_rms` (> 0) is the residual rms of recent good frames: a result much worse than that is a
+  // converged wrong alignment, since the absolute level depends on the camera's noise and blur.
   TrackingResult track(const ReferenceFrame& reference, const image::Pyramid& current,
                        const geometry::SE3& T_cur_ref_init, float a_init = 0.0f, float b_init = 0.0f,
-                       int finest_level = 0);
+                       float typical_rms = 0.0f, int finest_level = 0);
 
  private:
   struct Normal {

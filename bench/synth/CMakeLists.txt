@@ -1,0 +1,2 @@
+add_executable(bench_synth bench_synth.cc)
+target_link_libraries(bench_synth PRIVATE cnnslam_synth)

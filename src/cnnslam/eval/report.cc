@@ -1,0 +1,59 @@
+#include "cnnslam/eval/report.h"
+
+#include <algorithm>
+#include <cstdio>
+
+namespace cnnslam::eval {
+
+namespace {
+std::string line(const char* format, auto... args) {
+  char buf[512];
+  std::snprintf(buf, sizeof buf, format, args...);
+  return buf;
+}
+}  // namespace
+
+std::string formatAteTable(const std::vector<AteResult>& results) {
+  std::string out;
+  if (results.empty()) return out;
+  const AteResult& first = results.front();
+  out += line("ATE: %zu of %zu estimated poses matched %zu ground-truth poses (max dt %.3f s)\n", first.num_matched,
+              first.num_est_poses, first.num_gt_poses, first.max_dt_s);
+  out += line("%-6s %10s %10s %10s %10s %10s %10s %10s\n", "align", "rmse_m", "mean_m", "median_m", "std_m", "min_m",
+              "max_m", "scale");
+  for (const AteResult& r : results) {
+    const ErrorStats& e = r.error_m;
+    out += line("%-6s %10.6f %10.6f %10.6f %10.6f %10.6f %10.6f %10.6f\n", toString(r.alignment).c_str(), e.rmse,
+                e.mean, e.median, e.stddev, e.min, e.max, r.transform.scale);
+  }
+  return out;
+}
+
+std::string formatRpeTable(const RpeResult& r) {
+  std::string out;
+  out += line("RPE: %zu pairs, delta %g %s, scale %g, %s error form\n", r.pairs.size(), r.options.delta,
+              toString(r.options.unit).c_str(), r.options.scale,
+              r.options.form == RpeErrorForm::Paper ? "paper" : "tum-script");
+  out += line("%-11s %10s %10s %10s %10s %10s %10s\n", "", "rmse", "mean", "median", "std", "min", "max");
+  const ErrorStats& t = r.trans_m;
+  out += line("%-11s %10.6f %10.6f %10.6f %10.6f %10.6f %10.6f\n", "trans [m]", t.rmse, t.mean, t.median, t.stddev,
+              t.min, t.max);
+  const ErrorStats& a = r.rot_deg;
+  out += line("%-11s %10.6f %10.6f %10.6f %10.6f %10.6f %10.6f\n", "rot [deg]", a.rmse, a.mean, a.median, a.stddev,
+              a.min, a.max);
+  return out;
+}
+
+std::string formatDepthTable(const std::vector<std::pair<std::string, DepthMetrics>>& rows) {
+  std::size_t width = 5;
+  for (const auto& [name, m] : rows) width = std::max(width, name.size());
+  const int w = static_cast<int>(std::min<std::size_t>(width, 48));
+  std::string out = line("%-*s %10s %9s %9s %9s %9s %10s\n", w, "frame", "correct_%", "density_%", "abs_rel", "rmse_m",
+                         "scale", "valid_px");
+  for (const auto& [name, m] : rows)
+    out += line("%-*s %10.2f %9.2f %9.4f %9.4f %9.4f %10zu\n", w, name.c_str(), 100.0 * m.correctShare(),
+                100.0 * m.density(), m.absRel(), m.rmseM(), m.scale, m.valid_gt_pixels);
+  return out;
+}
+
+}  // namespace cnnslam::eval

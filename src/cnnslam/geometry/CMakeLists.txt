@@ -1,0 +1,1 @@
+cnnslam_module(geometry)

@@ -1,0 +1,1 @@
+cnnslam_module(image SOURCES pyramid.cc DEPS cnnslam_util ${OpenCV_LIBS})
