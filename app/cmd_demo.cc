@@ -1,4 +1,81 @@
+// `cnnslam demo`: the embedded default. Renders a short synthetic sequence with exact ground truth into a
+// temporary folder, runs what exists of the pipeline on it, and prints what it did and where it wrote.
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+
+#include "cnnslam/synth/sequence_writer.h"
+#include "cnnslam/util/error.h"
 #include "commands.h"
+#include "run_pipeline.h"
+
 namespace cnnslam::app {
-void registerDemo(CLI::App& root) { (void)root; }
+namespace fs = std::filesystem;
+
+void registerDemo(CLI::App& root) {
+  auto* cmd = root.add_subcommand("demo", "Render a synthetic sequence and run cnnslam on it (no data needed)");
+  struct Args {
+    std::string out;
+    int frames = 150;
+    uint64_t seed = 1;
+    std::string motion = "handheld";
+  };
+  auto args = std::make_shared<Args>();
+  cmd->add_option("--out", args->out, "Folder for the sequence and the results (default: a new temporary folder)");
+  cmd->add_option("--frames", args->frames, "Frames to render (30 per second)")->capture_default_str();
+  cmd->add_option("--seed", args->seed, "Scene and trajectory seed")->capture_default_str();
+  cmd->add_option("--motion", args->motion, "handheld, orbit, rotation or mixed")->capture_default_str();
+  cmd->callback([args] {
+    fs::path root_dir;
+    if (args->out.empty()) {
+      root_dir = fs::temp_directory_path() /
+                 ("cnnslam_demo_" + std::to_string(::getpid()) + "_" +
+                  std::to_string(std::chrono::system_clock::now().time_since_epoch().count() % 1000000));
+    } else {
+      root_dir = args->out;
+    }
+    std::error_code ec;
+    if (!fs::is_directory(fs::absolute(root_dir).parent_path(), ec))
+      throw Error(root_dir, "parent folder does not exist");
+    fs::create_directories(root_dir, ec);
+    if (!fs::is_directory(root_dir, ec)) throw Error(root_dir, "cannot create the demo folder");
+
+    synth::SynthOptions synth;
+    synth.seed = args->seed;
+    synth.num_frames = args->frames;
+    // The processing resolution: rendering larger only to shrink it again would slow the demo down.
+    synth.width = 320;
+    synth.height = 240;
+    synth.motion = synth::parseMotionKind(args->motion);
+    const fs::path sequence = root_dir / "sequence";
+    std::printf("cnnslam demo: rendering %d frames (%s motion, seed %llu) into %s\n", synth.num_frames,
+                args->motion.c_str(), static_cast<unsigned long long>(synth.seed), sequence.string().c_str());
+    std::fflush(stdout);
+    const synth::SequenceSummary summary = synth::writeSequence(sequence, synth);
+    std::printf("  rendered %.1f s of camera motion, %.2f m of path, in %.1f s\n", summary.duration_s,
+                summary.path_length_m, summary.render_seconds);
+
+    // Monocular mode (CNN depth + stereo refinement) is not built yet: run the RGB-D tracker, which uses the
+    // rendered depth for key-frames, and say so.
+    RunArgs run;
+    run.dataset = sequence.string();
+    run.out = (root_dir / "run").string();
+    run.depth_source = "sensor";
+    run.anchor_to_gt = true;  // so the ATE without alignment is meaningful too
+    run.no_progress = !::isatty(STDERR_FILENO);
+    std::printf("cnnslam demo: tracking it (RGB-D mode: key-frame depth from the rendered depth images; the\n"
+                "  monocular CNN mode is not built yet)\n");
+    std::fflush(stdout);
+    const RunOutcome outcome = runPipeline(run);
+    std::printf("cnnslam demo: done.\n  sequence (TUM RGB-D layout): %s\n  results: %s/{trajectory.txt, "
+                "run.json, eval.json, trajectory.svg}\n",
+                sequence.string().c_str(), run.out.c_str());
+    if (outcome.has_ate)
+      std::printf("  ATE (SE(3) aligned) %.4f m over %d frames, %d key-frames, %d lost\n", outcome.ate_se3_rmse_m,
+                  outcome.frames, outcome.keyframes, outcome.lost_frames);
+  });
+}
+
 }  // namespace cnnslam::app

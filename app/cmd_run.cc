@@ -1,81 +1,12 @@
-// `cnnslam run`: the pipeline on a dataset, a video file or a live camera; writes the trajectory of every
-// frame (TUM format), the key-frames, run.json and, with ground truth, eval.json and a trajectory plot.
-#include <spdlog/spdlog.h>
-#include <unistd.h>
-
-#include <algorithm>
-#include <atomic>
-#include <chrono>
-#include <csignal>
-#include <cstdio>
-#include <nlohmann/json.hpp>
-
-#include "cnnslam/eval/ate.h"
-#include "cnnslam/eval/plot_svg.h"
-#include "cnnslam/eval/report.h"
-#include "cnnslam/io/frame_source.h"
-#include "cnnslam/io/trajectory_tum.h"
-#include "cnnslam/io/video_source.h"
-#include "cnnslam/system/odometry.h"
-#include "cnnslam/util/atomic_file.h"
-#include "cnnslam/util/error.h"
+// `cnnslam run`: the pipeline on a dataset, a video file or a live camera (see run_pipeline.h).
 #include "commands.h"
-#include "progress.h"
+#include "run_pipeline.h"
 
 namespace cnnslam::app {
-namespace fs = std::filesystem;
-
-namespace {
-std::atomic<bool> g_interrupted{false};
-void onSigint(int) { g_interrupted = true; }
-
-// Collects what the pipeline reports, for the files written at the end.
-class RunRecorder : public publish::OutputSink {
- public:
-  void onFrame(const publish::FrameReport& r) override {
-    trajectory.push_back({r.timestamp_s, r.T_w_c});
-    tracking_ms.push_back(r.tracking_ms);
-    if (r.tracked && !r.new_keyframe) {
-      usable_share.push_back(r.usable_share);
-      residual_rms.push_back(r.residual_rms);
-    }
-    if (!r.tracked && !r.failure.empty()) {
-      if (failures_logged_ < 5)
-        spdlog::warn("frame {}: tracking failed: {} (usable {:.2f}, residual rms {:.1f})", r.index, r.failure,
-                     r.usable_share, r.residual_rms);
-      if (++failures_logged_ == 5) spdlog::warn("(further tracking failures are counted in the summary only)");
-    }
-  }
-  void onKeyframe(const publish::KeyframeReport& r) override {
-    keyframes.push_back({r.timestamp_s, r.T_w_kf});
-    keyframe_frames.push_back(r.frame_index);
-  }
-  data::Trajectory trajectory, keyframes;
-  std::vector<int> keyframe_frames;
-  std::vector<double> tracking_ms, usable_share, residual_rms;
-
- private:
-  int failures_logged_ = 0;
-};
-
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  const auto k = static_cast<long>(q * static_cast<double>(v.size() - 1));
-  std::nth_element(v.begin(), v.begin() + k, v.end());
-  return v[static_cast<size_t>(k)];
-}
-double median(const std::vector<double>& v) { return percentile(v, 0.5); }
-}  // namespace
 
 void registerRun(CLI::App& root) {
   auto* cmd = root.add_subcommand("run", "Run cnnslam on a dataset, a video or a live camera");
-  struct Args {
-    std::string dataset, video, calib, out, depth_source = "cnn";
-    int camera = -1, max_frames = -1, width = 320, height = 240, levels = 4;
-    bool no_progress = false, sequential = true;
-    tracking::KeyframePolicy keyframes;
-  };
-  auto args = std::make_shared<Args>();
+  auto args = std::make_shared<RunArgs>();
   auto* src = cmd->add_option_group("input", "Where frames come from (one of)");
   src->add_option("--dataset", args->dataset, "Dataset folder (TUM RGB-D, ICL-NUIM, 7-Scenes, image folder)");
   src->add_option("--video", args->video, "Video file");
@@ -99,133 +30,12 @@ void registerRun(CLI::App& root) {
   cmd->add_option("--kf-overlap", args->keyframes.min_overlap,
                   "New key-frame when fewer key-frame points than this share project into the frame")
       ->capture_default_str();
+  cmd->add_flag("--anchor-to-gt", args->anchor_to_gt,
+                "Start at the first frame's ground-truth pose, so that ATE without alignment measures drift");
   cmd->add_flag("--no-progress", args->no_progress, "No progress bar");
   cmd->add_flag("--sequential", args->sequential, "Deterministic single-threaded processing (the only mode so far)");
 
-  cmd->callback([args] {
-    const fs::path out(args->out);
-    {
-      std::error_code ec;
-      const fs::path parent = fs::absolute(out).parent_path();
-      if (!fs::is_directory(parent, ec)) throw Error(out, "parent folder " + parent.string() + " does not exist");
-      fs::create_directories(out, ec);
-      if (!fs::is_directory(out, ec)) throw Error(out, "cannot create the output folder");
-    }
-    if (args->depth_source == "cnn")
-      throw Error("monocular mode (--depth-source cnn) needs the CNN depth stage, which is not built yet; "
-                  "use --depth-source sensor on a dataset with depth images");
-
-    std::unique_ptr<io::FrameSource> source;
-    io::Dataset* dataset = nullptr;
-    std::optional<std::string> calib;
-    if (!args->calib.empty()) calib = args->calib;
-    if (!args->dataset.empty()) {
-      io::DatasetOptions options;
-      options.camera_yaml = calib;
-      options.max_frames = args->max_frames;
-      auto ds = io::openDataset(args->dataset, options);
-      dataset = ds.get();
-      if (args->depth_source == "sensor" && !ds->hasDepth())
-        throw Error(fs::path(args->dataset), "--depth-source sensor needs depth images, and this dataset has none");
-      source = std::move(ds);
-    } else if (!args->video.empty()) {
-      source = io::VideoSource::openFile(args->video, calib);
-    } else {
-      source = io::VideoSource::openCamera(args->camera, calib);
-    }
-    if (!dataset && args->depth_source == "sensor")
-      throw Error("--depth-source sensor needs a dataset with depth images (videos and cameras have none)");
-    spdlog::info("input: {}", source->describe());
-
-    system::OdometrySettings settings;
-    settings.width = args->width;
-    settings.height = args->height;
-    settings.pyramid_levels = args->levels;
-    settings.keyframes = args->keyframes;
-    RunRecorder recorder;
-    system::SensorDepthSource depth_source;
-    system::Odometry odometry(source->camera(), settings, depth_source, recorder);
-
-    g_interrupted = false;
-    auto previous = std::signal(SIGINT, onSigint);
-    const size_t total = dataset ? dataset->size() : 0;
-    Progress progress(total, !args->no_progress && ::isatty(STDERR_FILENO));
-    const auto start = std::chrono::steady_clock::now();
-    std::string ended = "completed";
-    try {
-      while (!g_interrupted) {
-        if (args->max_frames >= 0 && odometry.stats().frames >= args->max_frames) break;
-        std::optional<data::Frame> frame = source->next();
-        if (!frame) break;
-        odometry.process(*frame);
-        progress.update(static_cast<size_t>(odometry.stats().frames), odometry.stats().keyframes,
-                        odometry.stats().lost_frames);
-      }
-      if (g_interrupted) ended = "interrupted";
-    } catch (const Error& e) {
-      // Keep what was gathered: the files below are still written, and run.json says how the run ended.
-      ended = std::string("error: ") + e.what();
-      spdlog::error("{}", e.what());
-    }
-    std::signal(SIGINT, previous);
-    progress.finish();
-    const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-
-    const auto& stats = odometry.stats();
-    io::writeTrajectoryTum(out / "trajectory.txt", recorder.trajectory, "cnnslam trajectory, every frame");
-    io::writeTrajectoryTum(out / "keyframes.txt", recorder.keyframes, "cnnslam key-frame poses");
-
-    nlohmann::json run;
-    run["input"] = source->describe();
-    run["ended"] = ended;
-    run["depth_source"] = args->depth_source;
-    run["processing"] = {{"width", args->width}, {"height", args->height}, {"levels", args->levels}};
-    run["counts"] = {{"frames", stats.frames},         {"keyframes", stats.keyframes},
-                     {"lost_frames", stats.lost_frames}, {"recoveries", stats.recoveries},
-                     {"keyframe_depth_failures", stats.keyframe_depth_failures}};
-    run["timing"] = {{"wall_s", wall_s},
-                     {"fps", wall_s > 0 ? stats.frames / wall_s : 0.0},
-                     {"tracking_ms_median", median(recorder.tracking_ms)}};
-    run["tracking_quality"] = {{"usable_share_p10", percentile(recorder.usable_share, 0.1)},
-                               {"usable_share_median", median(recorder.usable_share)},
-                               {"residual_rms_median", median(recorder.residual_rms)},
-                               {"residual_rms_p90", percentile(recorder.residual_rms, 0.9)}};
-    run["keyframe_frames"] = recorder.keyframe_frames;
-
-    std::printf("cnnslam run: %s\n", ended.c_str());
-    std::printf("  frames %d, key-frames %d, lost %d, recoveries %d\n", stats.frames, stats.keyframes,
-                stats.lost_frames, stats.recoveries);
-    std::printf("  %.1f fps overall (%.2f s); tracking median %.2f ms/frame\n", wall_s > 0 ? stats.frames / wall_s : 0.0,
-                wall_s, median(recorder.tracking_ms));
-
-    if (dataset && dataset->hasGroundTruth() && recorder.trajectory.size() >= 3) {
-      const data::Trajectory gt = dataset->groundTruth();
-      nlohmann::json ev;
-      std::vector<eval::AteResult> results;
-      for (auto alignment : {eval::Alignment::None, eval::Alignment::SE3, eval::Alignment::Sim3}) {
-        eval::AteOptions o;
-        o.alignment = alignment;
-        try {
-          results.push_back(eval::computeAte(gt, recorder.trajectory, o, "ground truth", "trajectory.txt"));
-          ev["ate"][eval::toString(alignment)] = results.back().toJson(false);
-        } catch (const Error& e) {
-          spdlog::warn("ATE ({}): {}", eval::toString(alignment), e.what());
-        }
-      }
-      if (!results.empty()) {
-        std::printf("%s", eval::formatAteTable(results).c_str());
-        util::writeTextAtomic(out / "eval.json", ev.dump(2) + "\n");
-        run["ate_rmse_m"] = {};
-        for (const auto& r : results) run["ate_rmse_m"][eval::toString(r.alignment)] = r.error_m.rmse;
-        eval::writeTrajectoryPlotSvg(out / "trajectory.svg", results.size() > 1 ? results[1] : results[0], gt,
-                                     "cnnslam " + args->depth_source + " vs ground truth");
-      }
-    }
-    util::writeTextAtomic(out / "run.json", run.dump(2) + "\n");
-    std::printf("  wrote %s/{trajectory.txt, keyframes.txt, run.json%s}\n", out.string().c_str(),
-                fs::exists(out / "eval.json") ? ", eval.json, trajectory.svg" : "");
-    if (ended != "completed" && ended != "interrupted") throw Error("run ended early: " + ended.substr(7));
-  });
+  cmd->callback([args] { runPipeline(*args); });
 }
 
 }  // namespace cnnslam::app

@@ -84,7 +84,7 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
   publish::FrameReport report;
   report.index = frame.index;
   report.timestamp_s = frame.timestamp_s;
-  const geometry::SE3 T_w_pred = have_last_ ? T_w_last_ * T_last_prev_ : geometry::SE3();
+  const geometry::SE3 T_w_pred = have_last_ ? T_w_last_ * T_last_prev_ : T_w_initial_;
   report.T_w_c = T_w_pred;
   auto finish = [&](publish::FrameReport& r) -> publish::FrameReport {
     r.tracking_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
@@ -130,8 +130,10 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
   tracking::TrackingResult result = attempt(*active_, T_w_pred);
   if (!result.ok) result = attempt(*active_, T_w_last_);  // the constant-velocity guess may be what failed
   if (!result.ok) {
+    // Older key-frames, from the last pose and from the key-frame's own pose (the camera came back there).
     for (const auto& kf : recent_) {
       tracking::TrackingResult r = attempt(*kf, T_w_last_);
+      if (!r.ok) r = attempt(*kf, kf->T_w_kf);
       if (r.ok) {
         spdlog::debug("frame {}: recovered against key-frame {}", frame.index, kf->id);
         active_ = kf;

@@ -61,6 +61,10 @@ class Odometry {
   // not tracked; the state is not touched by them.
   publish::FrameReport process(const data::Frame& frame);
 
+  // Where the first frame is placed in the world (default: the identity). Evaluation on datasets may anchor
+  // it at the first ground-truth pose, so that ATE without alignment measures drift alone.
+  void setInitialPose(const geometry::SE3& T_w_c0) { T_w_initial_ = T_w_c0; }
+
   const OdometryStats& stats() const { return stats_; }
   const camera::PinholeCamera& processingCamera() const { return undistorter_.output(); }
   const camera::Undistorter& undistorter() const { return undistorter_; }
@@ -85,6 +89,7 @@ class Odometry {
   cv::Mat image_proc_;
   std::shared_ptr<Keyframe> active_;
   std::deque<std::shared_ptr<Keyframe>> recent_;  // for recovery
+  geometry::SE3 T_w_initial_;
   geometry::SE3 T_w_last_, T_last_prev_;          // last pose and the last inter-frame motion (velocity)
   float a_last_ = 0, b_last_ = 0;
   float typical_rms_ = 0;                         // running mean of the residual rms of good frames

@@ -1,0 +1,31 @@
+#pragma once
+// The whole run of the pipeline on one input, shared by `cnnslam run` and `cnnslam demo`: reads frames,
+// tracks them, and writes trajectory.txt (every frame, TUM), keyframes.txt, run.json and, where the input
+// has ground truth, eval.json and trajectory.svg into the output folder.
+#include <string>
+
+#include "cnnslam/tracking/keyframe_policy.h"
+
+namespace cnnslam::app {
+
+struct RunArgs {
+  std::string dataset, video, calib, out, depth_source = "cnn";
+  int camera = -1, max_frames = -1, width = 320, height = 240, levels = 4;
+  bool no_progress = false, sequential = true;
+  bool anchor_to_gt = false;  // place the first frame at its ground-truth pose (evaluation convenience)
+  tracking::KeyframePolicy keyframes;
+};
+
+struct RunOutcome {
+  int frames = 0, keyframes = 0, lost_frames = 0;
+  double fps = 0;
+  bool has_ate = false;
+  double ate_se3_rmse_m = 0, ate_sim3_rmse_m = 0;
+  std::string ended;  // "completed", "interrupted" or "error: ..."
+};
+
+// Throws cnnslam::Error on bad input before the run starts; an error during the run is reported in
+// run.json and rethrown after the files are written.
+RunOutcome runPipeline(const RunArgs& args);
+
+}  // namespace cnnslam::app

@@ -1,0 +1,1 @@
+cnnslam_test(test_system SOURCES test_odometry.cc DEPS cnnslam_system cnnslam_synth cnnslam_eval)
