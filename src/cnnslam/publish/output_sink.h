@@ -1,6 +1,7 @@
 #pragma once
 // Everything the pipeline reports goes through an OutputSink (as DSO's Output3DWrapper): the core never
 // depends on a viewer or on files; headless is the default. Sinks are called from the frame thread.
+#include <array>
 #include <string>
 #include <vector>
 
@@ -19,7 +20,10 @@ struct FrameReport {
   int keyframe_id = -1;      // the key-frame this frame was tracked against
   float usable_share = 0.0f;
   float residual_rms = 0.0f;
-  double tracking_ms = 0.0;
+  double tracking_ms = 0.0;  // the whole frame: preprocess + pyramid + align + key-frame
+  // Where the time went (milliseconds) and the Gauss-Newton iterations per pyramid level (finest first).
+  double preprocess_ms = 0.0, pyramid_ms = 0.0, align_ms = 0.0, keyframe_ms = 0.0;
+  std::array<int, 6> iterations{};
   std::string failure;       // why tracking failed, when it did
 };
 

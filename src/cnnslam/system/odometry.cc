@@ -98,19 +98,29 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
     report.failure = "frame size differs from the camera";
     return finish(report);
   }
+  using Clock = std::chrono::steady_clock;
+  auto ms_since = [](Clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  };
   cv::Mat gray;
   cv::cvtColor(frame.image_bgr, gray, cv::COLOR_BGR2GRAY);
   undistorter_.apply(gray, image_proc_);
+  report.preprocess_ms = ms_since(start);
   cv::Scalar mean, stddev;
   cv::meanStdDev(image_proc_, mean, stddev);
   if (stddev[0] < 2.0) {
     report.failure = mean[0] < 128 ? "image is black (no content)" : "image is saturated (no content)";
     return finish(report);
   }
+  auto t0 = Clock::now();
   current_->build(image_proc_);
+  report.pyramid_ms = ms_since(t0);
 
   if (!active_) {
-    if (!makeKeyframe(frame, image_proc_, T_w_pred)) {
+    t0 = Clock::now();
+    const bool made = makeKeyframe(frame, image_proc_, T_w_pred);
+    report.keyframe_ms = ms_since(t0);
+    if (!made) {
       report.failure = "no usable depth for the first key-frame";
       return finish(report);
     }
@@ -127,6 +137,7 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
   auto attempt = [&](const Keyframe& kf, const geometry::SE3& T_w_init) {
     return tracker_.track(kf.reference, *current_, T_w_init.inverse() * kf.T_w_kf, a_last_, b_last_, typical_rms_);
   };
+  t0 = Clock::now();
   tracking::TrackingResult result = attempt(*active_, T_w_pred);
   if (!result.ok) result = attempt(*active_, T_w_last_);  // the constant-velocity guess may be what failed
   if (!result.ok) {
@@ -143,6 +154,8 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
       }
     }
   }
+  report.align_ms = ms_since(t0);
+  report.iterations = result.iterations;
   report.keyframe_id = active_->id;
   report.usable_share = result.usable_share;
   report.residual_rms = result.residual_rms;
@@ -160,7 +173,10 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
   // Slow running mean: blur and noise change over seconds, a wrong alignment jumps at once.
   typical_rms_ = typical_rms_ == 0 ? result.residual_rms : 0.95f * typical_rms_ + 0.05f * result.residual_rms;
   if (settings_.keyframes.reason(result.T_cur_ref, active_->reference.meanDepth(), result.inside_share)) {
-    if (makeKeyframe(frame, image_proc_, T_w_c)) {
+    t0 = Clock::now();
+    const bool made = makeKeyframe(frame, image_proc_, T_w_c);
+    report.keyframe_ms = ms_since(t0);
+    if (made) {
       report.new_keyframe = true;
       report.keyframe_id = active_->id;
       // The new key-frame is the reference of the brightness model from now on.
