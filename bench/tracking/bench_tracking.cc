@@ -55,20 +55,7 @@ Sequence renderSynthetic(const std::string& name, synth::MotionKind kind, uint64
   o.motion = kind;
   o.textured_fraction = textured;
   if (path_length_m > 0) o.motion_options.path_length_m = path_length_m;
-  const synth::Scene scene = synth::synthScene(o);
-  const synth::CameraMotion motion = synth::synthMotion(scene, o);
-  Sequence s{name, synth::synthCamera(o), {}};
-  for (int i = 0; i < frames; ++i) {
-    const synth::FrameImages img = synth::renderFrame(scene, motion, o, i);
-    data::Frame f;
-    f.index = i;
-    f.timestamp_s = o.t0_s + i / o.fps;
-    f.image_bgr = img.bgr;
-    f.depth_m = img.depth_m;
-    f.T_w_c_gt = motion.poseAt(i / o.fps);
-    s.frames.push_back(std::move(f));
-  }
-  return s;
+  return Sequence{name, synth::synthCamera(o), synth::renderFrames(o)};
 }
 
 void runAndPrint(const Sequence& seq) {

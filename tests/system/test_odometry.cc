@@ -9,22 +9,7 @@ using namespace cnnslam;
 
 namespace {
 
-std::vector<data::Frame> renderSequence(const synth::SynthOptions& o) {
-  const synth::Scene scene = synth::synthScene(o);
-  const synth::CameraMotion motion = synth::synthMotion(scene, o);
-  std::vector<data::Frame> frames;
-  for (int i = 0; i < o.num_frames; ++i) {
-    const synth::FrameImages img = synth::renderFrame(scene, motion, o, i);
-    data::Frame f;
-    f.index = i;
-    f.timestamp_s = o.t0_s + i / o.fps;
-    f.image_bgr = img.bgr;
-    f.depth_m = img.depth_m;
-    f.T_w_c_gt = motion.poseAt(i / o.fps);
-    frames.push_back(f);
-  }
-  return frames;
-}
+std::vector<data::Frame> renderSequence(const synth::SynthOptions& o) { return synth::renderFrames(o); }
 
 synth::SynthOptions smallSequence(synth::MotionKind kind, int frames, uint64_t seed) {
   synth::SynthOptions o;

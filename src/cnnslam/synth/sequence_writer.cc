@@ -168,6 +168,25 @@ Exposure exposureAt(const SynthOptions& o, int i) {
   return e;
 }
 
+std::vector<data::Frame> renderFrames(const SynthOptions& o) {
+  validate(o);
+  const Scene scene = synthScene(o);
+  const CameraMotion motion = synthMotion(scene, o);
+  std::vector<data::Frame> frames;
+  frames.reserve(static_cast<size_t>(o.num_frames));
+  for (int i = 0; i < o.num_frames; ++i) {
+    FrameImages img = renderFrame(scene, motion, o, i);
+    data::Frame f;
+    f.index = i;
+    f.timestamp_s = o.t0_s + i / o.fps;
+    f.image_bgr = std::move(img.bgr);
+    f.depth_m = std::move(img.depth_m);
+    f.T_w_c_gt = motion.poseAt(i / o.fps);
+    frames.push_back(std::move(f));
+  }
+  return frames;
+}
+
 FrameImages renderFrame(const Scene& scene, const CameraMotion& motion, const SynthOptions& o, int i) {
   const camera::PinholeCamera cam = synthCamera(o);
   const double t = i / o.fps;

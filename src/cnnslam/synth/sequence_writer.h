@@ -13,10 +13,12 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include <opencv2/core/mat.hpp>
 
 #include "cnnslam/camera/pinhole_camera.h"
+#include "cnnslam/data/frame.h"
 #include "cnnslam/synth/scene.h"
 #include "cnnslam/synth/trajectory_gen.h"
 
@@ -66,6 +68,10 @@ struct FrameImages {
 // Frame i exactly as writeSequence writes it (blur, exposure, noise applied).
 FrameImages renderFrame(const Scene& scene, const CameraMotion& motion, const SynthOptions& options,
                         int frame_index);
+
+// The whole sequence in memory as dataset frames (image, exact depth, ground-truth pose, t0 + i / fps), for
+// tests and benchmarks that need no files.
+std::vector<data::Frame> renderFrames(const SynthOptions& options);
 
 struct SequenceSummary {
   std::filesystem::path out_dir;

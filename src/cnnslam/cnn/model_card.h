@@ -1,0 +1,60 @@
+#pragma once
+// A model card: one YAML file describing a network (what it expects, what it outputs, where its weights are),
+// so a network is swapped by writing a card, not code. The weights are referenced by path, never copied.
+#include <array>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/core/types.hpp>
+
+namespace cnnslam::cnn {
+
+enum class Task { Depth, Segmentation };
+enum class ChannelOrder { Rgb, Bgr };
+// What a depth network's output means: metric depth (metres per unit = output_scale, and eq. 5 applies with
+// f_tr), inverse depth (depth = output_scale / output), or relative depth (depth ~ output_scale * output, the
+// scale being nominal, NOT metric).
+enum class DepthOutput { Metric, Inverse, Relative };
+
+struct ModelCard {
+  std::filesystem::path card_path;  // the card file (for messages)
+  std::string name;
+  Task task = Task::Depth;
+  std::filesystem::path weights;  // resolved, existing file
+  // Input: the image is resized to input_width x input_height, converted to `channel_order`, and each channel
+  // becomes (value * scale - mean[c]) / std[c], c in the network's channel order, value in 0..255.
+  int input_width = 0, input_height = 0;
+  ChannelOrder channel_order = ChannelOrder::Rgb;
+  double scale = 1.0;
+  std::array<double, 3> mean{0, 0, 0};
+  std::array<double, 3> std{1, 1, 1};
+  // Output tensor 1 x output_channels x output_height x output_width (checked on the first run).
+  int output_width = 0, output_height = 0, output_channels = 1;
+  DepthOutput output_kind = DepthOutput::Relative;  // depth cards only
+  double output_scale = 1.0;                        // metres per unit (nominal for relative)
+  std::optional<double> train_focal_px;             // f_tr at the network input resolution; metric cards only
+  std::vector<cv::Point> ignore_pixels;             // output pixels (x, y) that are always invalid
+  std::vector<std::string> class_names;             // segmentation cards
+  std::vector<cv::Vec3b> palette_bgr;               // one colour per class (the card writes RGB)
+  std::string licence;
+  std::string scale_calibration;  // how output_scale was obtained
+  std::string notes;
+
+  bool isMetric() const { return task == Task::Depth && output_kind != DepthOutput::Relative && train_focal_px; }
+};
+
+// Loads and validates a card. Throws cnnslam::Error naming the card file and the field on any problem
+// (missing field, wrong type, bad value, weights file not found).
+// Weights are looked for: as given (absolute), relative to the card's folder, then in
+// ../shared/models/<shared_folder>/ (shared_folder defaults to the name) relative to the project root (the card
+// folder's parent), the current folder, and $CNNSLAM_SHARED_DIR/models/<shared_folder>/.
+ModelCard loadModelCard(const std::filesystem::path& card_file);
+// The same from YAML text; `card_path` is used for messages and to resolve relative weights.
+ModelCard parseModelCard(const std::string& yaml_text, const std::filesystem::path& card_path);
+
+const char* toString(Task task);
+const char* toString(DepthOutput kind);
+
+}  // namespace cnnslam::cnn

@@ -1,0 +1,36 @@
+#pragma once
+// SimulatedDepthNetwork: a SIMULATION of a depth CNN for synthetic sequences, where the exact depth is known.
+// It is not a network: it degrades the exact depth the way CNN predictions are wrong, so the rest of the system
+// can be tested against a known truth: blurred depth borders, a global scale error, a smooth low-frequency
+// multiplicative bias, and pixel noise. Deterministic per (seed, frame id).
+#include <cstdint>
+
+#include <opencv2/core/mat.hpp>
+
+#include "cnnslam/cnn/depth_predictor.h"
+
+namespace cnnslam::cnn {
+
+struct SimulatedDepthSettings {
+  double blur_sigma_px = 4.0;     // Gaussian blur of the depth (blurred object borders); 0 = none
+  double global_scale = 1.0;      // every depth multiplied by this (a CNN's scale error)
+  double bias_amplitude = 0.03;   // peak relative amplitude of the smooth bias (0.03 = +-3%)
+  int bias_components = 4;        // sinusoids summed for the bias
+  double bias_max_cycles = 1.5;   // highest frequency of the bias, in cycles across the image
+  double noise_relative = 0.01;   // per-pixel Gaussian noise, standard deviation relative to the depth
+  std::uint64_t seed = 1;
+};
+
+class SimulatedDepthNetwork {
+ public:
+  explicit SimulatedDepthNetwork(const SimulatedDepthSettings& settings = {});
+  // `exact_depth_m` is CV_32FC1 metres (0 = invalid, stays invalid). The result is flagged metric (it claims
+  // metres, with the configured scale error); raw holds the degraded depth as well.
+  DepthPrediction predict(const cv::Mat& exact_depth_m, int frame_id) const;
+  const SimulatedDepthSettings& settings() const { return settings_; }
+
+ private:
+  SimulatedDepthSettings settings_;
+};
+
+}  // namespace cnnslam::cnn
