@@ -24,11 +24,14 @@ void registerRun(CLI::App& root) {
   cmd->add_option("--levels", args->levels, "Pyramid levels")->capture_default_str();
   cmd->add_option("--kf-translation", args->keyframes.max_relative_translation,
                   "New key-frame when translation / mean depth exceeds this")
+      ->check(CLI::Range(0.001, 10.0))
       ->capture_default_str();
   cmd->add_option("--kf-rotation", args->keyframes.max_rotation_deg, "New key-frame beyond this rotation (degrees)")
+      ->check(CLI::Range(0.1, 180.0))
       ->capture_default_str();
   cmd->add_option("--kf-overlap", args->keyframes.min_overlap,
                   "New key-frame when fewer key-frame points than this share project into the frame")
+      ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   cmd->add_flag("--anchor-to-gt", args->anchor_to_gt,
                 "Start at the first frame's ground-truth pose, so that ATE without alignment measures drift");

@@ -1,7 +1,7 @@
 #pragma once
 // Each subcommand of the `cnnslam` program lives in its own file and registers itself here.
 // A subcommand's callback does its work and returns normally on success; on bad input it throws
-// cnnslam::Error, which main() prints as one line "cnnslam <sub>: error: <message>" and exits with 1.
+// cnnslam::Error, which main() prints as one line "cnnslam: error: <message>" and exits with 1.
 #include <CLI/CLI.hpp>
 
 namespace cnnslam::app {

@@ -12,6 +12,7 @@
 #include "cnnslam/eval/ate.h"
 #include "cnnslam/eval/plot_svg.h"
 #include "cnnslam/eval/report.h"
+#include "cnnslam/image/pyramid.h"
 #include "cnnslam/io/frame_source.h"
 #include "cnnslam/io/trajectory_tum.h"
 #include "cnnslam/io/video_source.h"
@@ -69,15 +70,19 @@ double median(const std::vector<double>& v) { return percentile(v, 0.5); }
 RunOutcome runPipeline(const RunArgs& args) {
   const fs::path out(args.out);
   {
+    // Check the output folder's parent first, create the folder only once the input has opened.
     std::error_code ec;
     const fs::path parent = fs::absolute(out).parent_path();
     if (!fs::is_directory(parent, ec)) throw Error(out, "parent folder " + parent.string() + " does not exist");
-    fs::create_directories(out, ec);
-    if (!fs::is_directory(out, ec)) throw Error(out, "cannot create the output folder");
+    if (fs::exists(out, ec) && !fs::is_directory(out, ec)) throw Error(out, "is a file, not an output folder");
   }
-  if (args.depth_source == "cnn")
-    throw Error("monocular mode (--depth-source cnn) needs the CNN depth stage, which is not built yet; "
-                "use --depth-source sensor on a dataset with depth images");
+  const int min_side = image::Pyramid::kMinLevelSize << std::max(0, args.levels - 1);
+  if (args.levels < 1 || args.levels > 6)
+    throw Error("--levels must be between 1 and 6, got " + std::to_string(args.levels));
+  if (args.width < min_side || args.height < min_side || args.width > 4096 || args.height > 4096)
+    throw Error("--width/--height must be between " + std::to_string(min_side) + " and 4096 with " +
+                std::to_string(args.levels) + " pyramid levels, got " + std::to_string(args.width) + "x" +
+                std::to_string(args.height));
 
   std::unique_ptr<io::FrameSource> source;
   io::Dataset* dataset = nullptr;
@@ -98,7 +103,16 @@ RunOutcome runPipeline(const RunArgs& args) {
     source = io::VideoSource::openCamera(args.camera, calib);
   }
   if (!dataset && args.depth_source == "sensor")
-    throw Error("--depth-source sensor needs a dataset with depth images (videos and cameras have none)");
+    throw Error(source->describe() + ": --depth-source sensor needs a dataset with depth images (videos and "
+                "cameras have none)");
+  if (args.depth_source == "cnn")
+    throw Error("monocular mode (--depth-source cnn) needs the CNN depth stage, which is not built yet; "
+                "use --depth-source sensor on a dataset with depth images");
+  {
+    std::error_code ec;
+    fs::create_directories(out, ec);
+    if (!fs::is_directory(out, ec)) throw Error(out, "cannot create the output folder");
+  }
   spdlog::info("input: {}", source->describe());
 
   system::OdometrySettings settings;
@@ -111,7 +125,7 @@ RunOutcome runPipeline(const RunArgs& args) {
   system::Odometry odometry(source->camera(), settings, depth_source, recorder);
   if (args.anchor_to_gt) {
     if (!dataset || !dataset->hasGroundTruth())
-      throw Error("--anchor-to-gt needs a dataset with ground truth");
+      throw Error(source->describe() + ": --anchor-to-gt needs a dataset with ground truth");
     const data::Frame first = dataset->frame(0);
     if (!first.T_w_c_gt) throw Error(first.image_path + ": --anchor-to-gt: the first frame has no ground-truth pose");
     odometry.setInitialPose(*first.T_w_c_gt);
@@ -133,7 +147,7 @@ RunOutcome runPipeline(const RunArgs& args) {
                       odometry.stats().lost_frames);
     }
     if (g_interrupted) ended = "interrupted";
-  } catch (const Error& e) {
+  } catch (const std::exception& e) {
     // Keep what was gathered: the files below are still written, and run.json says how the run ended.
     ended = std::string("error: ") + e.what();
     spdlog::error("{}", e.what());

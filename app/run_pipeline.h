@@ -9,7 +9,8 @@
 namespace cnnslam::app {
 
 struct RunArgs {
-  std::string dataset, video, calib, out, depth_source = "cnn";
+  // Key-frame depth: "sensor" (RGB-D) until the monocular CNN stage is built; then "cnn" becomes the default.
+  std::string dataset, video, calib, out, depth_source = "sensor";
   int camera = -1, max_frames = -1, width = 320, height = 240, levels = 4;
   bool no_progress = false, sequential = true;
   bool anchor_to_gt = false;  // place the first frame at its ground-truth pose (evaluation convenience)

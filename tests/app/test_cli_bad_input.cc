@@ -82,7 +82,7 @@ fs::path makeTum(const fs::path& root, const TumSpec& spec = {}) {
   rng.fill(texture, cv::RNG::UNIFORM, 0, 256);
   cv::GaussianBlur(texture, texture, cv::Size(7, 7), 2.0);
   std::string rgb = "# timestamp filename\n", depth = "# timestamp filename\n";
-  const std::vector<int> fast = {cv::IMWRITE_PNG_COMPRESSION, 1};  // the fixture, not the test, would dominate
+  const std::vector<int> fast = {cv::IMWRITE_PNG_COMPRESSION, 1};  // fast encoding: keeps the fixture cheap
   char line[128];
   for (int i = 0; i < spec.frames; ++i) {
     // One pixel of shift a frame, so consecutive frames differ as under a moving camera.
@@ -238,11 +238,16 @@ TEST(CliInfo, BadCameraFiles) {
                    {(root / "rgb" / "0.png").string(), "640x480", "320x240"});
 }
 
-TEST(CliInfo, SevenScenesPoseWithNonFiniteValues) {
+TEST(CliInfo, SevenScenesPoseWithNonFiniteValuesMeansNoGroundTruth) {
+  // 7-Scenes marks frames where its own tracking failed with -inf poses: such a frame has no ground truth.
   TempDir dir("cnnslam_app");
   cv::imwrite((dir / "frame-000000.color.png").string(), cv::Mat(480, 640, CV_8UC3, cv::Scalar(50, 60, 70)));
   writeText(dir / "frame-000000.pose.txt", "-inf 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n");
-  expectCleanError(runCli("info --dataset " + q(dir.path())), {(dir / "frame-000000.pose.txt").string()});
+  const auto r = runCli("info --dataset " + q(dir.path()));
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(r.output.find("ground truth:"), std::string::npos) << r.output;
+  writeText(dir / "frame-000000.pose.txt", "1 0 0 0\n0 1 0 abc\n0 0 1 0\n0 0 0 1\n");
+  expectCleanError(runCli("info --dataset " + q(dir.path())), {(dir / "frame-000000.pose.txt").string(), "abc"});
 }
 
 TEST(CliInfo, IclNuimMalformedAssociationLine) {
@@ -252,9 +257,7 @@ TEST(CliInfo, IclNuimMalformedAssociationLine) {
   expectCleanError(runCli("info --dataset " + q(dir.path())), {(dir / "associations.txt").string(), "line 2"});
 }
 
-// Disabled: times.txt is parsed with std::stod, which takes "nan", so an image folder with a NaN timestamp
-// opens (info prints "time: nan s", exit 0) instead of being an error (src/cnnslam/io/image_folder_dataset.cc).
-TEST(CliInfo, DISABLED_NanTimestampInTimesTxt) {
+TEST(CliInfo, NanTimestampInTimesTxt) {
   TempDir dir("cnnslam_app");
   camera::saveCameraYaml(dir / "camera.yaml", camera::PinholeCamera(64, 48, 50, 50, 31.5, 23.5));
   cv::imwrite((dir / "a.png").string(), cv::Mat(48, 64, CV_8UC3, cv::Scalar(50, 60, 70)));
@@ -355,9 +358,8 @@ TEST(CliRun, MissingVideoFile) {
                    {(dir / "missing.mp4").string(), "does not exist"});
 }
 
-// Disabled: with the default --depth-source (cnn) the run stops at "not built yet" before it looks at the
-// input, so a missing video is never named (app/cmd_run.cc checks the depth source before opening the input).
-TEST(CliRun, DISABLED_MissingVideoFileIsNamedWhateverTheDepthSource) {
+// The input is opened before the depth source is checked, so a missing video is named whatever the mode.
+TEST(CliRun, MissingVideoFileIsNamedWhateverTheDepthSource) {
   TempDir dir("cnnslam_app");
   expectCleanError(runCli("run --no-progress --video " + q(dir / "missing.mp4") + " --out " + q(dir / "out")),
                    {(dir / "missing.mp4").string(), "does not exist"});

@@ -32,6 +32,7 @@ TEST(Softmax, SumsToOneAndHandlesLargeAndNonFiniteScores) {
   EXPECT_EQ(colorizeLabels(labels, palette).at<cv::Vec3b>(0, 1), cv::Vec3b(0, 0, 255));
   const cv::Mat img(2, 2, CV_8UC3, cv::Scalar(100, 100, 100));
   EXPECT_EQ(overlayLabels(img, labels, palette, 0.5).at<cv::Vec3b>(0, 1), cv::Vec3b(50, 50, 178));
+  EXPECT_EQ(overlayLabels(img, labels, palette, 0.5).at<cv::Vec3b>(0, 0), cv::Vec3b(100, 100, 100));  // black: untouched
 }
 
 TEST(EspNetV2, SegmentsOneFrame) {

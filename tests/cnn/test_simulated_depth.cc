@@ -69,7 +69,7 @@ TEST(SimulatedDepth, BlursDepthBordersAndAddsSmoothBias) {
 
 TEST(SimulatedDepth, IsDeterministicPerSeedAndFrame) {
   const cv::Mat gt = exactDepth();
-  const SimulatedDepthNetwork a({}), b({});
+  const SimulatedDepthNetwork a{SimulatedDepthSettings{}}, b{SimulatedDepthSettings{}};
   EXPECT_EQ(cv::norm(a.predict(gt, 3).depth_m, b.predict(gt, 3).depth_m, cv::NORM_INF), 0.0);
   EXPECT_GT(cv::norm(a.predict(gt, 3).depth_m, a.predict(gt, 4).depth_m, cv::NORM_INF), 0.0);
   SimulatedDepthSettings other;

@@ -165,3 +165,38 @@ TEST_F(CliEval, DepthSingleAndFolderMode) {
 
 }  // namespace
 }  // namespace cnnslam::eval
+
+namespace cnnslam::eval {
+namespace {
+// The acceptance path end to end: `cnnslam synth` writes a sequence, `cnnslam eval ate` gives 0 for
+// its ground truth against itself and the expected values for a known similarity of it.
+TEST(CliSynthEval, GroundTruthAgainstItselfAndAKnownSimilarity) {
+  TempDir dir("cnnslam_synth_eval");
+  const auto seq = dir / "seq";
+  auto r = test::runCli("synth --out " + seq.string() + " --frames 30 --width 64 --height 48 --seed 5 -q");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto gt_file = seq / "groundtruth.txt";
+  r = test::runCli("eval ate --gt " + gt_file.string() + " --est " + gt_file.string() + " --json " +
+                   (dir / "self.json").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto self = nlohmann::json::parse(std::ifstream(dir / "self.json"));
+  for (const char* a : {"none", "se3", "sim3"})
+    EXPECT_LT(self["results"][a]["error_m"]["rmse"].get<double>(), 1e-6) << a;
+
+  // Scale 2, a rotation and an offset: Sim(3) removes all of it; SE(3) cannot undo the scale; no alignment
+  // leaves the full displacement.
+  const data::Trajectory gt = io::readTrajectoryTum(gt_file);
+  const Eigen::Quaterniond q(Eigen::AngleAxisd(0.3, Eigen::Vector3d(0.2, 1, 0.1).normalized()));
+  const data::Trajectory est = testing::transformed(gt, q, Eigen::Vector3d(1.0, -0.5, 0.2), 2.0);
+  io::writeTrajectoryTum(dir / "est.txt", est);
+  r = test::runCli("eval ate --gt " + gt_file.string() + " --est " + (dir / "est.txt").string() + " --json " +
+                   (dir / "sim.json").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto j = nlohmann::json::parse(std::ifstream(dir / "sim.json"))["results"];
+  EXPECT_LT(j["sim3"]["error_m"]["rmse"].get<double>(), 1e-6);
+  EXPECT_NEAR(j["sim3"]["transform"]["scale"].get<double>(), 0.5, 1e-6);
+  EXPECT_GT(j["se3"]["error_m"]["rmse"].get<double>(), 0.01);
+  EXPECT_GT(j["none"]["error_m"]["rmse"].get<double>(), 0.5);
+}
+}  // namespace
+}  // namespace cnnslam::eval

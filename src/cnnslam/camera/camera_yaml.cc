@@ -56,11 +56,15 @@ PinholeCamera loadCameraYaml(const fs::path& path) {
     if (const YAML::Node dn = root["distortion"]) {
       if (!dn.IsSequence() || (dn.size() != 4 && dn.size() != 5))
         throw Error(path, "'distortion' must be a list [k1, k2, p1, p2] or [k1, k2, p1, p2, k3]");
-      d.k1 = dn[0].as<double>();
-      d.k2 = dn[1].as<double>();
-      d.p1 = dn[2].as<double>();
-      d.p2 = dn[3].as<double>();
-      if (dn.size() == 5) d.k3 = dn[4].as<double>();
+      try {
+        d.k1 = dn[0].as<double>();
+        d.k2 = dn[1].as<double>();
+        d.p1 = dn[2].as<double>();
+        d.p2 = dn[3].as<double>();
+        if (dn.size() == 5) d.k3 = dn[4].as<double>();
+      } catch (const YAML::Exception&) {
+        throw Error(path, "'distortion' must hold numbers [k1, k2, p1, p2, k3]");
+      }
     } else {
       d.k1 = optionalNumber(root, "Camera.k1", 0);
       d.k2 = optionalNumber(root, "Camera.k2", 0);

@@ -70,6 +70,10 @@ cv::Mat overlayLabels(const cv::Mat& bgr, const cv::Mat& labels, const std::vect
   if (colour.size() != bgr.size()) cv::resize(colour, colour, bgr.size(), 0, 0, cv::INTER_NEAREST);
   cv::Mat out;
   cv::addWeighted(bgr, 1.0 - alpha, colour, alpha, 0.0, out);
+  // Black palette entries (background, void) leave the image as it is, so the labelled objects stand out.
+  cv::Mat black;
+  cv::inRange(colour, cv::Scalar(0, 0, 0), cv::Scalar(0, 0, 0), black);
+  bgr.copyTo(out, black);
   return out;
 }
 

@@ -31,7 +31,8 @@ std::vector<cv::Mat> softmaxChannels(const cv::Mat& scores);
 cv::Mat argmaxLabels(const std::vector<cv::Mat>& probabilities);
 // Labels coloured by the palette (CV_8UC3); labels beyond the palette are black.
 cv::Mat colorizeLabels(const cv::Mat& labels, const std::vector<cv::Vec3b>& palette_bgr);
-// The image blended with the coloured labels: (1 - alpha) * image + alpha * colour.
+// The image blended with the coloured labels: (1 - alpha) * image + alpha * colour; where the label's colour
+// is black (background / void) the image is left as it is.
 cv::Mat overlayLabels(const cv::Mat& bgr, const cv::Mat& labels, const std::vector<cv::Vec3b>& palette_bgr,
                       double alpha = 0.5);
 

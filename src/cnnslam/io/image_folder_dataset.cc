@@ -1,6 +1,7 @@
 // A plain folder of images (png/jpg, sorted by name) with a camera YAML (camera.yaml inside, or --camera).
 // Timestamps come from times.txt (one per line, or "name timestamp") when present, else frame / fps (30).
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
@@ -23,7 +24,7 @@ std::unique_ptr<Dataset> openImageFolder(const fs::path& root, const DatasetOpti
   fs::path yaml;
   if (options.camera_yaml) yaml = *options.camera_yaml;
   else if (fs::exists(root / "camera.yaml")) yaml = root / "camera.yaml";
-  else throw Error(root, "image folder has no camera.yaml; pass one with --camera FILE.yaml");
+  else throw Error(root, "image folder has no camera.yaml; pass one with --calib FILE.yaml");
   const camera::PinholeCamera cam = camera::loadCameraYaml(yaml);
 
   std::vector<fs::path> images;
@@ -42,11 +43,15 @@ std::unique_ptr<Dataset> openImageFolder(const fs::path& root, const DatasetOpti
       std::istringstream fields(line);
       std::string a, b;
       fields >> a >> b;
+      double t = 0;
       try {
-        times.push_back(std::stod(b.empty() ? a : b));
+        t = std::stod(b.empty() ? a : b);
       } catch (const std::exception&) {
-        throw Error((root / "times.txt").string() + ": line " + std::to_string(line_no) + ": not a timestamp");
+        t = std::nan("");
       }
+      if (!std::isfinite(t))
+        throw Error((root / "times.txt").string() + ": line " + std::to_string(line_no) + ": not a timestamp");
+      times.push_back(t);
     }
     if (times.size() != images.size())
       throw Error(root / "times.txt", "has " + std::to_string(times.size()) + " timestamps for " +

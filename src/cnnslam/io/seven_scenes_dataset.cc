@@ -1,7 +1,9 @@
 // Microsoft 7-Scenes native layout: frame-NNNNNN.color.{png,jpg}, frame-NNNNNN.depth.png (uint16 millimetres,
 // 0 and 65535 invalid), frame-NNNNNN.pose.txt (4x4 camera-to-world). 30 Hz, no timestamps: t = i / 30.
 // K = 585/585/320/240 (the dataset's nominal values; camera-intrinsics.txt or a YAML overrides it).
+#include <cstdlib>
 #include <fstream>
+#include <optional>
 #include <regex>
 
 #include "cnnslam/camera/camera_yaml.h"
@@ -12,18 +14,24 @@ namespace cnnslam::io {
 namespace fs = std::filesystem;
 
 namespace {
-geometry::SE3 readPose4x4(const fs::path& path) {
+// A pose of +-inf or nan marks a frame where the dataset's tracking failed: that frame has no ground truth.
+std::optional<geometry::SE3> readPose4x4(const fs::path& path) {
   std::ifstream in(path);
   if (!in) throw Error(path, "cannot open pose file");
   Eigen::Matrix4d M;
+  std::string token;
   for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c)
-      if (!(in >> M(r, c))) throw Error(path, "expected 16 numbers (a 4x4 camera-to-world matrix)");
-  if (!M.allFinite()) throw Error(path, "pose has non-finite values");
+    for (int c = 0; c < 4; ++c) {
+      char* end = nullptr;
+      if (!(in >> token)) throw Error(path, "expected 16 numbers (a 4x4 camera-to-world matrix)");
+      M(r, c) = std::strtod(token.c_str(), &end);
+      if (end == token.c_str() || *end != '\0')
+        throw Error(path, "expected 16 numbers (a 4x4 camera-to-world matrix), found '" + token + "'");
+    }
+  if (!M.allFinite()) return std::nullopt;
   const Eigen::Matrix3d R = M.block<3, 3>(0, 0);
   if ((R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-3 || R.determinant() < 0)
     throw Error(path, "pose rotation is not orthonormal");
-  // 7-Scenes stores -inf poses for a few failed frames in some sequences; those are rejected above.
   return geometry::SE3::fromMatrix(M);
 }
 

@@ -16,7 +16,8 @@ std::unique_ptr<VideoSource> VideoSource::openFile(const fs::path& file, const s
   std::error_code ec;
   if (!fs::is_regular_file(file, ec)) throw Error(file, "video file does not exist");
   std::unique_ptr<VideoSource> source(new VideoSource());
-  if (!source->capture_.open(file.string())) throw Error(file, "cannot open video (unsupported or corrupt file)");
+  // FFmpeg directly: no GStreamer fallback chatter on a bad file.
+  if (!source->capture_.open(file.string(), cv::CAP_FFMPEG)) throw Error(file, "cannot open video (unsupported or corrupt file)");
   source->description_ = "video " + file.string();
   source->init(camera_yaml);
   return source;
@@ -24,7 +25,7 @@ std::unique_ptr<VideoSource> VideoSource::openFile(const fs::path& file, const s
 
 std::unique_ptr<VideoSource> VideoSource::openCamera(int device, const std::optional<std::string>& camera_yaml) {
   std::unique_ptr<VideoSource> source(new VideoSource());
-  if (!source->capture_.open(device))
+  if (!source->capture_.open(device, cv::CAP_V4L2))
     throw Error("camera " + std::to_string(device) + ": cannot open (no such device or busy)");
   source->live_ = true;
   source->description_ = "live camera " + std::to_string(device);
@@ -48,7 +49,7 @@ void VideoSource::init(const std::optional<std::string>& camera_yaml) {
   } else {
     const double f = 0.9 * first.cols;
     camera_ = camera::PinholeCamera(first.cols, first.rows, f, f, (first.cols - 1) / 2.0, (first.rows - 1) / 2.0);
-    spdlog::warn("{}: no camera file given; guessing fx = fy = {:.1f} px (pass --camera FILE.yaml for real metric "
+    spdlog::warn("{}: no camera file given; guessing fx = fy = {:.1f} px (pass --calib FILE.yaml for real metric "
                  "results)", description_, f);
   }
   start_ = std::chrono::steady_clock::now();
