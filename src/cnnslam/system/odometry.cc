@@ -102,9 +102,8 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
   auto ms_since = [](Clock::time_point t0) {
     return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   };
-  cv::Mat gray;
-  cv::cvtColor(frame.image_bgr, gray, cv::COLOR_BGR2GRAY);
-  undistorter_.apply(gray, image_proc_);
+  cv::cvtColor(frame.image_bgr, gray_, cv::COLOR_BGR2GRAY);
+  undistorter_.apply(gray_, image_proc_);
   report.preprocess_ms = ms_since(start);
   cv::Scalar mean, stddev;
   cv::meanStdDev(image_proc_, mean, stddev);
@@ -142,11 +141,14 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
   if (!result.ok) result = attempt(*active_, T_w_last_);  // the constant-velocity guess may be what failed
   if (!result.ok) {
     // Older key-frames, from the last pose and from the key-frame's own pose (the camera came back there).
-    for (const auto& kf : recent_) {
+    for (auto it = recent_.begin(); it != recent_.end(); ++it) {
+      const std::shared_ptr<Keyframe> kf = *it;
       tracking::TrackingResult r = attempt(*kf, T_w_last_);
       if (!r.ok) r = attempt(*kf, kf->T_w_kf);
       if (r.ok) {
         spdlog::debug("frame {}: recovered against key-frame {}", frame.index, kf->id);
+        // The failed key-frame stays available for later recoveries, in the recovered one's place.
+        *it = active_;
         active_ = kf;
         result = r;
         ++stats_.recoveries;

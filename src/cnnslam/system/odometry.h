@@ -86,7 +86,7 @@ class Odometry {
   tracking::DirectTracker tracker_;
 
   std::unique_ptr<image::Pyramid> current_;  // reused each frame; swapped into a key-frame when one is made
-  cv::Mat image_proc_;
+  cv::Mat gray_, image_proc_;  // reused each frame
   std::shared_ptr<Keyframe> active_;
   std::deque<std::shared_ptr<Keyframe>> recent_;  // for recovery
   geometry::SE3 T_w_initial_;
