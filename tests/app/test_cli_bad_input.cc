@@ -481,3 +481,22 @@ TEST_F(CliEvalBadInput, EightBitDepthImage) {
 
 }  // namespace
 }  // namespace cnnslam
+
+namespace cnnslam {
+namespace {
+// Ctrl-C ends a run cleanly: exit 0, every output written and valid, run.json saying it was interrupted.
+TEST(CliRun, InterruptWritesEverythingGatheredSoFar) {
+  CNNSLAM_REQUIRE_SHARED(seq, "data/7scenes-redkitchen-a");
+  test::TempDir dir("cnnslam_app");
+  const auto r = test::runShell("timeout --preserve-status -s INT 1.5 '" + test::cliPath() + "' run --dataset '" + seq.string() +
+                                "' --out '" + (dir / "out").string() + "' </dev/null");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto run = nlohmann::json::parse(std::ifstream(dir / "out" / "run.json"));
+  EXPECT_EQ(run["ended"], "interrupted");
+  const int frames = run["counts"]["frames"];
+  EXPECT_GT(frames, 0);
+  EXPECT_LT(frames, 600);
+  EXPECT_EQ(io::readTrajectoryTum(dir / "out" / "trajectory.txt").size(), static_cast<size_t>(frames));
+}
+}  // namespace
+}  // namespace cnnslam

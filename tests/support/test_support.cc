@@ -54,10 +54,11 @@ CommandResult runShell(const std::string& command) {
   return result;
 }
 
-CommandResult runCli(const std::string& args) {
+std::string cliPath() {
   const char* bin = std::getenv("CNNSLAM_BIN");
-  if (!bin) bin = CNNSLAM_BIN_DEFAULT;
-  return runShell(std::string("'") + bin + "' " + args + " </dev/null");
+  return bin ? bin : CNNSLAM_BIN_DEFAULT;
 }
+
+CommandResult runCli(const std::string& args) { return runShell("'" + cliPath() + "' " + args + " </dev/null"); }
 
 }  // namespace cnnslam::test

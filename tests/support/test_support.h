@@ -29,7 +29,9 @@ struct CommandResult {
   int exit_code = -1;
   std::string output;  // stdout and stderr together
 };
-// Runs the cnnslam CLI (CNNSLAM_BIN) with the given argument string through the shell.
+// The cnnslam program: CNNSLAM_BIN, else the build tree's app/cnnslam.
+std::string cliPath();
+// Runs the cnnslam CLI with the given argument string through the shell.
 CommandResult runCli(const std::string& args);
 // Runs any shell command, capturing stdout and stderr.
 CommandResult runShell(const std::string& command);
