@@ -41,18 +41,6 @@ struct PredictArgs {
   std::string out;
 };
 
-// The default card is found from the current folder, or from the project root above the build folder.
-fs::path resolveCard(const std::string& card) {
-  const fs::path p(card);
-  std::error_code ec;
-  if (fs::exists(p, ec) || p.is_absolute()) return p;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    for (fs::path dir = exe.parent_path(); !dir.empty() && dir != dir.root_path(); dir = dir.parent_path())
-      if (fs::exists(dir / p, ec)) return dir / p;
-  }
-  return p;  // loadModelCard names it in its error
-}
 
 // Depth as a colour image: near blue, far red, over the frame's 2nd to 98th percentile (a few outlier pixels
 // would otherwise squeeze the colours); invalid black.
@@ -97,10 +85,10 @@ void runPredict(const PredictArgs& a) {
 
   cnn::OnnxOptions net_options;
   net_options.threads = a.threads;
-  cnn::OnnxDepthPredictor depth_net(cnn::loadModelCard(resolveCard(a.model)), net_options);
+  cnn::OnnxDepthPredictor depth_net(cnn::loadModelCard(cnn::resolveModelCardPath(a.model)), net_options);
   std::unique_ptr<cnn::OnnxSegmenter> segmenter;
   if (!a.segment.empty())
-    segmenter = std::make_unique<cnn::OnnxSegmenter>(cnn::loadModelCard(resolveCard(a.segment)), net_options);
+    segmenter = std::make_unique<cnn::OnnxSegmenter>(cnn::loadModelCard(cnn::resolveModelCardPath(a.segment)), net_options);
   const cnn::ModelCard& card = depth_net.card();
   spdlog::info("depth network {} ({} output{})", card.name, cnn::toString(card.output_kind),
                card.isMetric() ? ", metric" : ", nominal scale only");

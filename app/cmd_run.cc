@@ -15,9 +15,12 @@ void registerRun(CLI::App& root) {
   cmd->add_option("--calib", args->calib, "Camera YAML (overrides the dataset's; needed for videos and cameras)");
   cmd->add_option("--out", args->out, "Output folder (created if its parent exists)")->required();
   cmd->add_option("--depth-source", args->depth_source,
-                  "Key-frame depth: 'sensor' (the dataset's depth images: RGB-D odometry) or 'cnn' (monocular)")
+                  "Key-frame depth: 'sensor' (the dataset's depth images: RGB-D odometry) or 'cnn' (monocular, "
+                  "the depth network on each key-frame; no stereo refinement yet)")
       ->check(CLI::IsMember({"sensor", "cnn"}))
       ->capture_default_str();
+  cmd->add_option("--model", args->model, "Depth network card for --depth-source cnn")->capture_default_str();
+  cmd->add_option("--threads", args->threads, "CPU threads of the depth network")->capture_default_str();
   cmd->add_option("--max-frames", args->max_frames, "Stop after this many frames (< 0: all)");
   cmd->add_option("--width", args->width, "Processing width")->capture_default_str();
   cmd->add_option("--height", args->height, "Processing height")->capture_default_str();

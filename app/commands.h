@@ -11,5 +11,6 @@ void registerEval(CLI::App& root);     // cmd_eval.cc: ATE / RPE / depth accurac
 void registerInfo(CLI::App& root);     // cmd_info.cc: describe a dataset
 void registerDemo(CLI::App& root);     // cmd_demo.cc: synth + the pipeline on it
 void registerRun(CLI::App& root);      // cmd_run.cc: the pipeline on a dataset, video or camera
+void registerPredict(CLI::App& root);  // cmd_predict.cc: the depth / segmentation networks on images
 
 }  // namespace cnnslam::app

@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   cnnslam::app::registerInfo(app);
   cnnslam::app::registerRun(app);
   cnnslam::app::registerDemo(app);
+  cnnslam::app::registerPredict(app);
 
   try {
     app.parse(argc, argv);

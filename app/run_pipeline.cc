@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
+#include "cnnslam/cnn/depth_predictor.h"
 #include "cnnslam/eval/ate.h"
 #include "cnnslam/eval/plot_svg.h"
 #include "cnnslam/eval/report.h"
@@ -16,6 +17,7 @@
 #include "cnnslam/io/frame_source.h"
 #include "cnnslam/io/trajectory_tum.h"
 #include "cnnslam/io/video_source.h"
+#include "cnnslam/system/cnn_depth_source.h"
 #include "cnnslam/system/odometry.h"
 #include "cnnslam/util/atomic_file.h"
 #include "cnnslam/util/error.h"
@@ -105,9 +107,20 @@ RunOutcome runPipeline(const RunArgs& args) {
   if (!dataset && args.depth_source == "sensor")
     throw Error(source->describe() + ": --depth-source sensor needs a dataset with depth images (videos and "
                 "cameras have none)");
-  if (args.depth_source == "cnn")
-    throw Error("monocular mode (--depth-source cnn) needs the CNN depth stage, which is not built yet; "
-                "use --depth-source sensor on a dataset with depth images");
+  // Monocular: the depth network is loaded (and its card checked) before anything is written.
+  std::unique_ptr<cnn::OnnxDepthPredictor> network;
+  std::unique_ptr<system::KeyframeDepthSource> depth_source;
+  if (args.depth_source == "cnn") {
+    cnn::OnnxOptions net_options;
+    net_options.threads = args.threads;
+    network = std::make_unique<cnn::OnnxDepthPredictor>(cnn::loadModelCard(cnn::resolveModelCardPath(args.model)),
+                                                        net_options);
+    spdlog::info("depth network: {} ({}, card {})", network->card().name, cnn::toString(network->card().output_kind),
+                 network->card().card_path.string());
+    depth_source = std::make_unique<system::CnnDepthSource>(*network, network->card().name);
+  } else {
+    depth_source = std::make_unique<system::SensorDepthSource>();
+  }
   {
     std::error_code ec;
     fs::create_directories(out, ec);
@@ -121,8 +134,7 @@ RunOutcome runPipeline(const RunArgs& args) {
   settings.pyramid_levels = args.levels;
   settings.keyframes = args.keyframes;
   RunRecorder recorder;
-  system::SensorDepthSource depth_source;
-  system::Odometry odometry(source->camera(), settings, depth_source, recorder);
+  system::Odometry odometry(source->camera(), settings, *depth_source, recorder);
   if (args.anchor_to_gt) {
     if (!dataset || !dataset->hasGroundTruth())
       throw Error(source->describe() + ": --anchor-to-gt needs a dataset with ground truth");
@@ -164,6 +176,7 @@ RunOutcome runPipeline(const RunArgs& args) {
   run["input"] = source->describe();
   run["ended"] = ended;
   run["depth_source"] = args.depth_source;
+  if (network) run["depth_network"] = {{"name", network->card().name}, {"card", network->card().card_path.string()}};
   run["anchored_to_ground_truth"] = args.anchor_to_gt;
   run["processing"] = {{"width", args.width}, {"height", args.height}, {"levels", args.levels}};
   run["counts"] = {{"frames", stats.frames},         {"keyframes", stats.keyframes},

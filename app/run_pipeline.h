@@ -9,8 +9,11 @@
 namespace cnnslam::app {
 
 struct RunArgs {
-  // Key-frame depth: "sensor" (RGB-D) until the monocular CNN stage is built; then "cnn" becomes the default.
+  // Key-frame depth: "sensor" (RGB-D) or "cnn" (monocular: the depth network on each key-frame, without the
+  // stereo refinement, which is not built yet; so "sensor" stays the default for now).
   std::string dataset, video, calib, out, depth_source = "sensor";
+  std::string model = "models/pydnet-matterport.yaml";  // depth network card for "cnn"
+  int threads = 2;                                       // CPU threads of the network
   int camera = -1, max_frames = -1, width = 320, height = 240, levels = 4;
   bool no_progress = false, sequential = true;
   bool anchor_to_gt = false;  // place the first frame at its ground-truth pose (evaluation convenience)

@@ -345,11 +345,27 @@ TEST(CliRun, AnchorToGroundTruthNeedsGroundTruth) {
                    {"--anchor-to-gt", "ground truth"});
 }
 
-TEST(CliRun, CnnDepthIsNotBuiltYet) {
+TEST(CliRun, CnnDepthWithAMissingCardNamesIt) {
   TempDir dir("cnnslam_app");
   const fs::path root = makeTum(dir / "seq", {.frames = 2});
-  expectCleanError(runCli("run --no-progress --depth-source cnn --dataset " + q(root) + " --out " + q(dir / "out")),
-                   {"--depth-source cnn", "not built yet", "--depth-source sensor"});
+  expectCleanError(runCli("run --no-progress --depth-source cnn --model " + q(dir / "nope.yaml") + " --dataset " +
+                          q(root) + " --out " + q(dir / "out")),
+                   {(dir / "nope.yaml").string()});
+  EXPECT_FALSE(fs::exists(dir / "out")) << "nothing is written when the network cannot be loaded";
+}
+
+TEST(CliRun, CnnDepthRunsMonocularOnAShortSequence) {
+  CNNSLAM_REQUIRE_SHARED(seq, "data/7scenes-redkitchen-a");
+  CNNSLAM_REQUIRE_SHARED(weights, "models/pydnet-matterport/pydnet_matterport_640x448.onnx");
+  TempDir dir("cnnslam_app");
+  const auto r = runCli("run --no-progress --depth-source cnn --max-frames 20 --dataset " + q(seq) + " --out " +
+                        q(dir / "out"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto run = nlohmann::json::parse(std::ifstream(dir / "out" / "run.json"));
+  EXPECT_EQ(run["depth_source"], "cnn");
+  EXPECT_EQ(run["depth_network"]["name"], "pydnet-matterport");
+  EXPECT_EQ(run["counts"]["frames"], 20);
+  EXPECT_GE(run["counts"]["keyframes"].get<int>(), 1);
 }
 
 TEST(CliRun, MissingVideoFile) {

@@ -2,6 +2,7 @@
 
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
 
 #include "cnn_test_util.h"
 #include "cnnslam/io/image_io.h"

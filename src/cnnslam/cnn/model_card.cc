@@ -204,4 +204,17 @@ ModelCard loadModelCard(const fs::path& card_file) {
   return parseModelCard(ss.str(), card_file);
 }
 
+std::filesystem::path resolveModelCardPath(const std::string& card) {
+  namespace fs = std::filesystem;
+  const fs::path p(card);
+  std::error_code ec;
+  if (fs::exists(p, ec) || p.is_absolute()) return p;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    for (fs::path dir = exe.parent_path(); !dir.empty() && dir != dir.root_path(); dir = dir.parent_path())
+      if (fs::exists(dir / p, ec)) return dir / p;
+  }
+  return p;
+}
+
 }  // namespace cnnslam::cnn

@@ -49,7 +49,10 @@ cv::Mat OnnxNetwork::forward(const cv::Mat& bgr) {
                     out.size[2] == card_.output_height && out.size[3] == card_.output_width && out.type() == CV_32F;
     if (!ok) {
       std::string got;
-      for (int i = 0; i < out.dims; ++i) got += (i ? "x" : "") + std::to_string(out.size[i]);
+      for (int i = 0; i < out.dims; ++i) {
+        if (i) got += 'x';
+        got += std::to_string(out.size[i]);
+      }
       throw Error(card_.card_path, "network output is " + got + " but the card says 1x" +
                                        std::to_string(card_.output_channels) + "x" +
                                        std::to_string(card_.output_height) + "x" + std::to_string(card_.output_width));

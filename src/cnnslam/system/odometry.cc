@@ -8,11 +8,10 @@
 
 namespace cnnslam::system {
 
-bool SensorDepthSource::depthFor(const data::Frame& raw, const camera::Undistorter& to_processing,
-                                 const cv::Mat& image_proc, cv::Mat& depth_m, cv::Mat& depth_var_m2) {
-  if (raw.depth_m.empty()) return false;
+bool SensorDepthSource::depthFor(const KeyframeDepthRequest& request, cv::Mat& depth_m, cv::Mat& depth_var_m2) {
+  if (request.raw.depth_m.empty()) return false;
   // Nearest neighbour: interpolating depth would invent surfaces between foreground and background.
-  to_processing.apply(raw.depth_m, depth_m, cv::INTER_NEAREST);
+  request.to_processing.apply(request.raw.depth_m, depth_m, cv::INTER_NEAREST);
   depth_var_m2.create(depth_m.size(), CV_32F);
   int valid = 0;
   for (int y = 0; y < depth_m.rows; ++y) {
@@ -43,7 +42,13 @@ Odometry::Odometry(const camera::PinholeCamera& input_camera, OdometrySettings s
 
 bool Odometry::makeKeyframe(const data::Frame& frame, const cv::Mat& image_proc, const geometry::SE3& T_w_c) {
   cv::Mat depth, var;
-  if (!depth_source_.depthFor(frame, undistorter_, image_proc, depth, var)) {
+  KeyframeDepthRequest request{frame, undistorter_, image_proc, T_w_c};
+  if (active_) {
+    request.previous_depth_m = &active_->depth_m;
+    request.previous_var_m2 = &active_->depth_var_m2;
+    request.T_w_previous = active_->T_w_kf;
+  }
+  if (!depth_source_.depthFor(request, depth, var)) {
     ++stats_.keyframe_depth_failures;
     return false;
   }
@@ -56,6 +61,8 @@ bool Odometry::makeKeyframe(const data::Frame& frame, const cv::Mat& image_proc,
   kf->id = next_keyframe_id_++;
   kf->frame_index = frame.index;
   kf->T_w_kf = T_w_c;
+  kf->depth_m = depth;
+  kf->depth_var_m2 = var;
   // The frame's pyramid becomes the key-frame's; the next frame gets a fresh one.
   kf->pyramid = std::move(current_);
   current_ = std::make_unique<image::Pyramid>(settings_.width, settings_.height, settings_.pyramid_levels);
@@ -172,9 +179,13 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
   T_w_last_ = T_w_c;
   a_last_ = result.brightness_a;
   b_last_ = result.brightness_b;
-  // Slow running mean: blur and noise change over seconds, a wrong alignment jumps at once.
+  // Slow running mean: blur and noise change over seconds, a wrong alignment jumps at once. The floor is
+  // the tracker's: right after a key-frame residuals are tiny whatever the depth quality.
+  const float rms_floor = 2.0f * settings_.tracker.image_noise_sigma;
+  const float typical_before = std::max(typical_rms_, rms_floor);
   typical_rms_ = typical_rms_ == 0 ? result.residual_rms : 0.95f * typical_rms_ + 0.05f * result.residual_rms;
-  if (settings_.keyframes.reason(result.T_cur_ref, active_->reference.meanDepth(), result.inside_share)) {
+  if (settings_.keyframes.reason(result.T_cur_ref, active_->reference.meanDepth(), result.inside_share,
+                                 result.residual_rms, typical_before)) {
     t0 = Clock::now();
     const bool made = makeKeyframe(frame, image_proc_, T_w_c);
     report.keyframe_ms = ms_since(t0);

@@ -17,22 +17,31 @@
 
 namespace cnnslam::system {
 
+// What a depth source knows when a key-frame is made: the frame, how it maps to the processing camera, its
+// pose, and the nearest existing key-frame (whose depth a new one is brought to the scale of, eq. 6-9).
+struct KeyframeDepthRequest {
+  const data::Frame& raw;
+  const camera::Undistorter& to_processing;
+  const cv::Mat& image_proc;          // grey, processing resolution
+  geometry::SE3 T_w_c;                // pose of the new key-frame
+  const cv::Mat* previous_depth_m = nullptr;   // nearest key-frame's depth (processing resolution), if any
+  const cv::Mat* previous_var_m2 = nullptr;
+  geometry::SE3 T_w_previous;
+};
+
 // Gives a new key-frame its depth (and variance) at the processing resolution.
 class KeyframeDepthSource {
  public:
   virtual ~KeyframeDepthSource() = default;
-  // `to_processing` maps the raw frame to the processing camera, `image_proc` is the frame there (grey).
   // Returns false when no usable depth is available for this frame.
-  virtual bool depthFor(const data::Frame& raw, const camera::Undistorter& to_processing, const cv::Mat& image_proc,
-                        cv::Mat& depth_m, cv::Mat& depth_var_m2) = 0;
+  virtual bool depthFor(const KeyframeDepthRequest& request, cv::Mat& depth_m, cv::Mat& depth_var_m2) = 0;
   virtual std::string name() const = 0;
 };
 
 // RGB-D mode: the dataset's depth image, with the Kinect axial noise model for its variance.
 class SensorDepthSource : public KeyframeDepthSource {
  public:
-  bool depthFor(const data::Frame& raw, const camera::Undistorter& to_processing, const cv::Mat& image_proc,
-                cv::Mat& depth_m, cv::Mat& depth_var_m2) override;
+  bool depthFor(const KeyframeDepthRequest& request, cv::Mat& depth_m, cv::Mat& depth_var_m2) override;
   std::string name() const override { return "sensor"; }
   // sigma_z(z) of a Kinect-like sensor (Nguyen et al. 2012): 0.0012 + 0.0019 (z - 0.4)^2 metres.
   static float sigma(float z_m) { return 0.0012f + 0.0019f * (z_m - 0.4f) * (z_m - 0.4f); }
@@ -74,6 +83,7 @@ class Odometry {
     int id = 0;
     int frame_index = 0;
     geometry::SE3 T_w_kf;
+    cv::Mat depth_m, depth_var_m2;  // processing resolution
     std::unique_ptr<image::Pyramid> pyramid;
     tracking::ReferenceFrame reference;
   };

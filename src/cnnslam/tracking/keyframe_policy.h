@@ -11,13 +11,19 @@ struct KeyframePolicy {
   double max_relative_translation = 0.10;  // |t_kf_cur| / mean key-frame depth
   double max_rotation_deg = 10.0;
   double min_overlap = 0.7;                // share of key-frame points that still project into the current frame
+  // A new key-frame before tracking degrades into failure: when the residual grows past this factor of the
+  // typical one (the tracker fails at its max_residual_ratio, 1.8). With approximate (CNN) depth the residual
+  // grows with the distance from the key-frame long before the pose criteria fire.
+  double max_residual_growth = 1.4;
 
   // Which of the criteria asks for a new key-frame; nullptr when none does.
-  const char* reason(const geometry::SE3& T_cur_kf, double mean_depth_m, double overlap) const {
+  const char* reason(const geometry::SE3& T_cur_kf, double mean_depth_m, double overlap, double residual_rms = 0,
+                     double typical_rms = 0) const {
     const double depth = mean_depth_m > 1e-6 ? mean_depth_m : 1.0;
     if (T_cur_kf.translation().norm() / depth > max_relative_translation) return "translation";
     if (T_cur_kf.so3().log().norm() * 180.0 / 3.14159265358979323846 > max_rotation_deg) return "rotation";
     if (overlap < min_overlap) return "overlap";
+    if (typical_rms > 0 && residual_rms > max_residual_growth * typical_rms) return "residual";
     return nullptr;
   }
 };

@@ -1,0 +1,1 @@
+cnnslam_module(depth SOURCES depth_warp.cc DEPS cnnslam_camera cnnslam_geometry ${OpenCV_LIBS})

@@ -1,0 +1,61 @@
+#include "cnnslam/depth/depth_warp.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace cnnslam::depth {
+
+void warpDepth(const cv::Mat& depth_src, const cv::Mat& var_src, const camera::PinholeCamera& camera,
+               const geometry::SE3& T_dst_src, cv::Mat& depth_dst, cv::Mat& var_dst, double sigma_p2) {
+  CV_Assert(depth_src.type() == CV_32FC1);
+  const bool with_var = !var_src.empty();
+  depth_dst.create(depth_src.size(), CV_32FC1);
+  depth_dst.setTo(0.0f);
+  if (with_var) {
+    var_dst.create(depth_src.size(), CV_32FC1);
+    var_dst.setTo(0.0f);
+  } else {
+    var_dst.release();
+  }
+  const Eigen::Matrix3f R = T_dst_src.rotationMatrix().cast<float>();
+  const Eigen::Vector3f t = T_dst_src.translation().cast<float>();
+  const float fx = static_cast<float>(camera.fx()), fy = static_cast<float>(camera.fy());
+  const float cx = static_cast<float>(camera.cx()), cy = static_cast<float>(camera.cy());
+  const int w = depth_src.cols, h = depth_src.rows;
+  for (int y = 0; y < h; ++y) {
+    const float* d = depth_src.ptr<float>(y);
+    const float* v = with_var ? var_src.ptr<float>(y) : nullptr;
+    for (int x = 0; x < w; ++x) {
+      const float z = d[x];
+      if (!(z > 0) || !std::isfinite(z)) continue;
+      const Eigen::Vector3f p = R * Eigen::Vector3f((x - cx) / fx * z, (y - cy) / fy * z, z) + t;
+      if (p.z() <= 1e-3f) continue;
+      const int u = static_cast<int>(std::lround(fx * p.x() / p.z() + cx));
+      const int vv = static_cast<int>(std::lround(fy * p.y() / p.z() + cy));
+      if (u < 0 || vv < 0 || u >= w || vv >= h) continue;
+      float& target = depth_dst.at<float>(vv, u);
+      if (target > 0 && target <= p.z()) continue;  // z-buffer: the nearer surface stays
+      target = p.z();
+      if (with_var) var_dst.at<float>(vv, u) = static_cast<float>(p.z() / z * v[x] + sigma_p2);
+    }
+  }
+}
+
+double medianDepthRatio(const cv::Mat& reference, const cv::Mat& estimate, int min_pixels) {
+  CV_Assert(reference.size() == estimate.size() && reference.type() == CV_32FC1 && estimate.type() == CV_32FC1);
+  std::vector<float> ratios;
+  ratios.reserve(reference.total() / 4);
+  for (int y = 0; y < reference.rows; ++y) {
+    const float* r = reference.ptr<float>(y);
+    const float* e = estimate.ptr<float>(y);
+    for (int x = 0; x < reference.cols; ++x)
+      if (r[x] > 0 && e[x] > 0 && std::isfinite(r[x]) && std::isfinite(e[x])) ratios.push_back(r[x] / e[x]);
+  }
+  if (static_cast<int>(ratios.size()) < min_pixels) return 0.0;
+  auto mid = ratios.begin() + static_cast<long>(ratios.size() / 2);
+  std::nth_element(ratios.begin(), mid, ratios.end());
+  return *mid;
+}
+
+}  // namespace cnnslam::depth

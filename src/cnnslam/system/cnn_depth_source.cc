@@ -1,0 +1,67 @@
+#include "cnnslam/system/cnn_depth_source.h"
+
+#include <spdlog/spdlog.h>
+
+#include "cnnslam/depth/depth_warp.h"
+#include "cnnslam/util/error.h"
+
+namespace cnnslam::system {
+
+bool CnnDepthSource::depthFor(const KeyframeDepthRequest& request, cv::Mat& depth_m, cv::Mat& depth_var_m2) {
+  request.to_processing.apply(request.raw.image_bgr, bgr_proc_);
+  cnn::DepthPrediction prediction;
+  try {
+    prediction = predictor_.predict(bgr_proc_, request.to_processing.output());
+  } catch (const Error& e) {
+    spdlog::warn("key-frame at frame {}: depth network failed: {}", request.raw.index, e.what());
+    return false;
+  }
+  depth_m = prediction.depth_m;
+
+  // The nearest key-frame's depth seen from the new one: the scale reference (relative networks) and the
+  // consistency check of eq. 6.
+  cv::Mat warped, warped_var;
+  if (request.previous_depth_m && !request.previous_depth_m->empty()) {
+    const geometry::SE3 T_new_prev = request.T_w_c.inverse() * request.T_w_previous;
+    depth::warpDepth(*request.previous_depth_m, cv::Mat(), request.to_processing.output(), T_new_prev, warped,
+                     warped_var);
+  }
+  last_scale_ = 1.0;
+  if (!prediction.metric && !warped.empty()) {
+    const double s = depth::medianDepthRatio(warped, depth_m);
+    if (s > 0) {
+      last_scale_ = s;
+      depth_m *= s;
+    } else {
+      spdlog::warn("key-frame at frame {}: too little overlap with the previous key-frame to fix the depth "
+                   "scale; keeping the network's nominal scale", request.raw.index);
+    }
+  }
+
+  // Eq. 6: U = (D_k - D_kj warped)^2 where the neighbour sees the pixel; else the first-key-frame prior.
+  depth_var_m2.create(depth_m.size(), CV_32F);
+  const float prior = static_cast<float>(settings_.first_relative_sigma * settings_.first_relative_sigma);
+  const float floor = static_cast<float>(settings_.min_relative_sigma * settings_.min_relative_sigma);
+  int valid = 0;
+  for (int y = 0; y < depth_m.rows; ++y) {
+    const float* d = depth_m.ptr<float>(y);
+    const float* w = warped.empty() ? nullptr : warped.ptr<float>(y);
+    float* u = depth_var_m2.ptr<float>(y);
+    for (int x = 0; x < depth_m.cols; ++x) {
+      if (!(d[x] > 0)) {
+        u[x] = 0;
+        continue;
+      }
+      ++valid;
+      if (w && w[x] > 0) {
+        const float diff = d[x] - w[x];
+        u[x] = std::max(diff * diff, floor * d[x] * d[x]);
+      } else {
+        u[x] = prior * d[x] * d[x];
+      }
+    }
+  }
+  return valid > 100;
+}
+
+}  // namespace cnnslam::system

@@ -1,0 +1,37 @@
+#pragma once
+// Monocular key-frame depth from a depth network (paper Sec. 3.2-3.3, without the stereo refinement of 3.4,
+// which is not built yet): the prediction for the key-frame (eq. 5 applied by the predictor for metric
+// networks), brought to the map's scale for relative networks, with the uncertainty of eq. 6.
+#include "cnnslam/cnn/depth_predictor.h"
+#include "cnnslam/system/odometry.h"
+
+namespace cnnslam::system {
+
+struct CnnDepthSettings {
+  // Uncertainty of the first key-frame, which has no neighbour for eq. 6: a relative standard deviation of
+  // the prediction. 0.2 from the PyDNet card: with the best per-frame scale, 28% of its pixels are within
+  // 10% of the Kinect depth on 7-Scenes, i.e. errors of roughly 20% are typical.
+  double first_relative_sigma = 0.2;
+  // Floor of eq. 6's squared difference, as a relative standard deviation (two maps agreeing by chance at a
+  // pixel do not make it exact).
+  double min_relative_sigma = 0.02;
+};
+
+class CnnDepthSource : public KeyframeDepthSource {
+ public:
+  CnnDepthSource(cnn::DepthPredictor& predictor, std::string name, CnnDepthSettings settings = {})
+      : predictor_(predictor), name_(std::move(name)), settings_(settings) {}
+  bool depthFor(const KeyframeDepthRequest& request, cv::Mat& depth_m, cv::Mat& depth_var_m2) override;
+  std::string name() const override { return name_; }
+  // Scale applied to the last relative prediction (1 for metric networks).
+  double lastScale() const { return last_scale_; }
+
+ private:
+  cnn::DepthPredictor& predictor_;
+  std::string name_;
+  CnnDepthSettings settings_;
+  double last_scale_ = 1.0;
+  cv::Mat bgr_proc_;
+};
+
+}  // namespace cnnslam::system

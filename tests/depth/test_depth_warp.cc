@@ -1,0 +1,58 @@
+#include <gtest/gtest.h>
+
+#include <opencv2/core.hpp>
+
+#include "cnnslam/depth/depth_warp.h"
+#include "cnnslam/synth/renderer.h"
+#include "cnnslam/synth/scene.h"
+#include "cnnslam/synth/trajectory_gen.h"
+
+using namespace cnnslam;
+
+TEST(DepthWarp, RenderedDepthMovesIntoTheOtherView) {
+  const camera::PinholeCamera cam(320, 240, 262.5, 262.5, 159.5, 119.5);
+  const synth::Scene scene = synth::Scene::generate(3);
+  const auto motion = synth::CameraMotion::create(scene, synth::MotionKind::Handheld, 5.0, 3);
+  const geometry::SE3 T_w_a = motion.poseAt(1.0), T_w_b = motion.poseAt(1.3);
+  const cv::Mat da = synth::renderDepth(scene, cam, T_w_a), db = synth::renderDepth(scene, cam, T_w_b);
+  cv::Mat var_a(da.size(), CV_32F, cv::Scalar(0.01)), warped, warped_var;
+  depth::warpDepth(da, var_a, cam, T_w_b.inverse() * T_w_a, warped, warped_var, 1e-4);
+  int n = 0, good = 0;
+  for (int y = 0; y < 240; ++y)
+    for (int x = 0; x < 320; ++x) {
+      const float w = warped.at<float>(y, x), t = db.at<float>(y, x);
+      if (w <= 0 || t <= 0) continue;
+      ++n;
+      good += std::abs(w - t) < 0.02f * t;
+      // eq. (7): U_dst = (D_dst / D_src) U_src + sigma_p^2 > sigma_p^2, and of the order of U_src.
+      EXPECT_GT(warped_var.at<float>(y, x), 1e-4f);
+      EXPECT_LT(warped_var.at<float>(y, x), 0.03f);
+    }
+  EXPECT_GT(n, 240 * 320 / 2) << "most of the view is seen by both";
+  EXPECT_GT(good, 0.97 * n) << "splatting to the nearest pixel, depth edges excepted";
+}
+
+TEST(DepthWarp, ZBufferKeepsTheNearerSurfaceAndLeavesHolesUnknown) {
+  const camera::PinholeCamera cam(64, 48, 50, 50, 31.5, 23.5);
+  cv::Mat d(48, 64, CV_32F, cv::Scalar(4.0f));
+  d(cv::Rect(20, 10, 20, 20)).setTo(1.0f);  // a near square in front of a far wall
+  cv::Mat out, var;
+  // Move sideways: the near square shifts more than the wall and covers part of it.
+  depth::warpDepth(d, cv::Mat(), cam, geometry::SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.2, 0, 0)), out,
+                   var);
+  EXPECT_TRUE(var.empty());
+  // Square shifts by f t / z = 10 px, the wall by 2.5 px; the square now spans x = 30..49.
+  EXPECT_FLOAT_EQ(out.at<float>(20, 35), 1.0f);
+  EXPECT_FLOAT_EQ(out.at<float>(20, 5), 4.0f);
+  // The wall behind the square's old place, left of it, was hidden: nothing lands there, it stays unknown.
+  EXPECT_EQ(out.at<float>(20, 26), 0.0f);
+}
+
+TEST(DepthWarp, MedianRatioRecoversAScale) {
+  cv::Mat ref(60, 80, CV_32F), est;
+  cv::randu(ref, 0.5, 5.0);
+  est = ref * (1.0 / 3.7);
+  est(cv::Rect(0, 0, 10, 60)).setTo(0.0f);  // unknown pixels are ignored
+  EXPECT_NEAR(depth::medianDepthRatio(ref, est), 3.7, 1e-4);
+  EXPECT_EQ(depth::medianDepthRatio(ref, cv::Mat::zeros(60, 80, CV_32F)), 0.0);
+}
