@@ -57,8 +57,8 @@ void registerDemo(CLI::App& root) {
     std::printf("  rendered %.1f s of camera motion, %.2f m of path, in %.1f s\n", summary.duration_s,
                 summary.path_length_m, summary.render_seconds);
 
-    // Monocular mode (CNN depth + stereo refinement) is not built yet: run the RGB-D tracker, which uses the
-    // rendered depth for key-frames, and say so.
+    // The RGB-D tracker, with the rendered depth for key-frames: it needs no network weights, and the
+    // monocular mode without its stereo refinement (not built yet) says little on rendered scenes.
     RunArgs run;
     run.dataset = sequence.string();
     run.out = (root_dir / "run").string();
@@ -66,7 +66,7 @@ void registerDemo(CLI::App& root) {
     run.anchor_to_gt = true;  // so the ATE without alignment is meaningful too
     run.no_progress = !::isatty(STDERR_FILENO);
     std::printf("cnnslam demo: tracking it (RGB-D mode: key-frame depth from the rendered depth images; the\n"
-                "  monocular CNN mode is not built yet)\n");
+                "  monocular mode needs a depth network: run --depth-source cnn)\n");
     std::fflush(stdout);
     const RunOutcome outcome = runPipeline(run);
     std::printf("cnnslam demo: done.\n  sequence (TUM RGB-D layout): %s\n  results: %s/{trajectory.txt, "
