@@ -117,7 +117,9 @@ RunOutcome runPipeline(const RunArgs& args) {
                                                         net_options);
     spdlog::info("depth network: {} ({}, card {})", network->card().name, cnn::toString(network->card().output_kind),
                  network->card().card_path.string());
-    depth_source = std::make_unique<system::CnnDepthSource>(*network, network->card().name);
+    system::CnnDepthSettings cnn_settings;
+    cnn_settings.propagate = !args.no_propagation;
+    depth_source = std::make_unique<system::CnnDepthSource>(*network, network->card().name, cnn_settings);
   } else {
     depth_source = std::make_unique<system::SensorDepthSource>();
   }
@@ -176,7 +178,10 @@ RunOutcome runPipeline(const RunArgs& args) {
   run["input"] = source->describe();
   run["ended"] = ended;
   run["depth_source"] = args.depth_source;
-  if (network) run["depth_network"] = {{"name", network->card().name}, {"card", network->card().card_path.string()}};
+  if (network)
+    run["depth_network"] = {{"name", network->card().name},
+                            {"card", network->card().card_path.string()},
+                            {"propagation", !args.no_propagation}};
   run["anchored_to_ground_truth"] = args.anchor_to_gt;
   run["processing"] = {{"width", args.width}, {"height", args.height}, {"levels", args.levels}};
   run["counts"] = {{"frames", stats.frames},         {"keyframes", stats.keyframes},

@@ -14,6 +14,7 @@ struct RunArgs {
   std::string dataset, video, calib, out, depth_source = "sensor";
   std::string model = "models/pydnet-matterport.yaml";  // depth network card for "cnn"
   int threads = 2;                                       // CPU threads of the network
+  bool no_propagation = false;                           // ablation: no eq. 7-9 fusion between key-frames
   int camera = -1, max_frames = -1, width = 320, height = 240, levels = 4;
   bool no_progress = false, sequential = true;
   bool anchor_to_gt = false;  // place the first frame at its ground-truth pose (evaluation convenience)

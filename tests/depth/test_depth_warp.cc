@@ -56,3 +56,28 @@ TEST(DepthWarp, MedianRatioRecoversAScale) {
   EXPECT_NEAR(depth::medianDepthRatio(ref, est), 3.7, 1e-4);
   EXPECT_EQ(depth::medianDepthRatio(ref, cv::Mat::zeros(60, 80, CV_32F)), 0.0);
 }
+
+TEST(DepthFusion, InverseUncertaintyWeighting) {
+  cv::Mat da(1, 3, CV_32F), ua(1, 3, CV_32F), db(1, 3, CV_32F), ub(1, 3, CV_32F);
+  da.at<float>(0) = 2.0f, ua.at<float>(0) = 0.04f, db.at<float>(0) = 3.0f, ub.at<float>(0) = 0.01f;
+  da.at<float>(1) = 0.0f, ua.at<float>(1) = 0.0f, db.at<float>(1) = 5.0f, ub.at<float>(1) = 0.5f;  // only b
+  da.at<float>(2) = 1.0f, ua.at<float>(2) = 0.1f, db.at<float>(2) = 0.0f, ub.at<float>(2) = 0.0f;  // only a
+  EXPECT_EQ(depth::fuseDepth(da, ua, db, ub), 1);
+  // (0.01 * 2 + 0.04 * 3) / 0.05 = 2.8, the more certain estimate dominates; U = 0.0004 / 0.05 = 0.008.
+  EXPECT_NEAR(da.at<float>(0), 2.8f, 1e-6);
+  EXPECT_NEAR(ua.at<float>(0), 0.008f, 1e-7);
+  EXPECT_FLOAT_EQ(da.at<float>(1), 5.0f);
+  EXPECT_FLOAT_EQ(ua.at<float>(1), 0.5f);
+  EXPECT_FLOAT_EQ(da.at<float>(2), 1.0f);
+}
+
+TEST(DepthWarp, PropagatedVarianceFollowsEquationSeven) {
+  // A fronto-parallel wall at 2 m seen from 0.5 m further back: D_kj = 2, D_ki = 2.5, so U~ = 0.8 U + sigma_p^2.
+  const camera::PinholeCamera cam(64, 48, 50, 50, 31.5, 23.5);
+  const cv::Mat d(48, 64, CV_32F, cv::Scalar(2.0f)), u(48, 64, CV_32F, cv::Scalar(0.1f));
+  cv::Mat out, var;
+  depth::warpDepth(d, u, cam, geometry::SE3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, 0.5)), out, var,
+                   0.001);
+  EXPECT_FLOAT_EQ(out.at<float>(24, 32), 2.5f);
+  EXPECT_NEAR(var.at<float>(24, 32), 0.8f * 0.1f + 0.001f, 1e-6);
+}

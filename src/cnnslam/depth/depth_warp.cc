@@ -37,7 +37,7 @@ void warpDepth(const cv::Mat& depth_src, const cv::Mat& var_src, const camera::P
       float& target = depth_dst.at<float>(vv, u);
       if (target > 0 && target <= p.z()) continue;  // z-buffer: the nearer surface stays
       target = p.z();
-      if (with_var) var_dst.at<float>(vv, u) = static_cast<float>(p.z() / z * v[x] + sigma_p2);
+      if (with_var) var_dst.at<float>(vv, u) = static_cast<float>(z / p.z() * v[x] + sigma_p2);
     }
   }
 }
@@ -56,6 +56,30 @@ double medianDepthRatio(const cv::Mat& reference, const cv::Mat& estimate, int m
   auto mid = ratios.begin() + static_cast<long>(ratios.size() / 2);
   std::nth_element(ratios.begin(), mid, ratios.end());
   return *mid;
+}
+
+int fuseDepth(cv::Mat& depth_a, cv::Mat& var_a, const cv::Mat& depth_b, const cv::Mat& var_b) {
+  CV_Assert(depth_a.size() == depth_b.size() && var_a.size() == depth_a.size() && var_b.size() == depth_b.size());
+  int fused = 0;
+  for (int y = 0; y < depth_a.rows; ++y) {
+    float* da = depth_a.ptr<float>(y);
+    float* ua = var_a.ptr<float>(y);
+    const float* db = depth_b.ptr<float>(y);
+    const float* ub = var_b.ptr<float>(y);
+    for (int x = 0; x < depth_a.cols; ++x) {
+      if (!(db[x] > 0 && ub[x] > 0)) continue;
+      if (!(da[x] > 0 && ua[x] > 0)) {
+        da[x] = db[x];
+        ua[x] = ub[x];
+        continue;
+      }
+      const float sum = ua[x] + ub[x];
+      da[x] = (ub[x] * da[x] + ua[x] * db[x]) / sum;
+      ua[x] = ua[x] * ub[x] / sum;
+      ++fused;
+    }
+  }
+  return fused;
 }
 
 }  // namespace cnnslam::depth

@@ -11,12 +11,18 @@ namespace cnnslam::depth {
 
 // depth_src (CV_32F metres, 0 = unknown) seen from camera `src` is re-projected into the camera at
 // T_dst_src (same intrinsics). var_src may be empty; then var_dst is left empty. The depth variance moves
-// with its pixel, inflated as eq. (7) of the paper: U_dst = (D_dst / D_src) U_src + sigma_p^2.
+// with its pixel, propagated as eq. (7) of the paper: U~(v) = (D_kj(v) / D_ki(u)) U_kj(v) + sigma_p^2, with
+// k_j the source key-frame (its depth D_kj(v)) and D_ki(u) the same point's depth in the destination.
 void warpDepth(const cv::Mat& depth_src, const cv::Mat& var_src, const camera::PinholeCamera& camera,
                const geometry::SE3& T_dst_src, cv::Mat& depth_dst, cv::Mat& var_dst, double sigma_p2 = 0.0);
 
 // Median of reference / estimate over pixels where both are known (> 0); 0 when fewer than `min_pixels`.
 // The scale that brings a relative-depth estimate to the reference's units.
 double medianDepthRatio(const cv::Mat& reference, const cv::Mat& estimate, int min_pixels = 500);
+
+// Per-pixel fusion of two depth estimates by their uncertainties (eq. 8-9, and eq. 10-11 for the frame-wise
+// refinement): D = (U_b D_a + U_a D_b) / (U_a + U_b), U = U_a U_b / (U_a + U_b), in place on (depth_a, var_a).
+// Where only one estimate exists it is kept. Returns the number of pixels fused.
+int fuseDepth(cv::Mat& depth_a, cv::Mat& var_a, const cv::Mat& depth_b, const cv::Mat& var_b);
 
 }  // namespace cnnslam::depth

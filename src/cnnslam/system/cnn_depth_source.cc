@@ -23,8 +23,8 @@ bool CnnDepthSource::depthFor(const KeyframeDepthRequest& request, cv::Mat& dept
   cv::Mat warped, warped_var;
   if (request.previous_depth_m && !request.previous_depth_m->empty()) {
     const geometry::SE3 T_new_prev = request.T_w_c.inverse() * request.T_w_previous;
-    depth::warpDepth(*request.previous_depth_m, cv::Mat(), request.to_processing.output(), T_new_prev, warped,
-                     warped_var);
+    depth::warpDepth(*request.previous_depth_m, request.previous_var_m2 ? *request.previous_var_m2 : cv::Mat(),
+                     request.to_processing.output(), T_new_prev, warped, warped_var, settings_.sigma_p2);
   }
   last_scale_ = 1.0;
   if (!prediction.metric && !warped.empty()) {
@@ -61,6 +61,9 @@ bool CnnDepthSource::depthFor(const KeyframeDepthRequest& request, cv::Mat& dept
       }
     }
   }
+  // Eq. 8-9 (the variance of the propagated depth scaled with the map scale is already in metres^2).
+  if (settings_.propagate && !warped.empty() && !warped_var.empty())
+    depth::fuseDepth(depth_m, depth_var_m2, warped, warped_var);
   return valid > 100;
 }
 

@@ -1,7 +1,8 @@
 #pragma once
 // Monocular key-frame depth from a depth network (paper Sec. 3.2-3.3, without the stereo refinement of 3.4,
 // which is not built yet): the prediction for the key-frame (eq. 5 applied by the predictor for metric
-// networks), brought to the map's scale for relative networks, with the uncertainty of eq. 6.
+// networks), brought to the map's scale for relative networks, with the uncertainty of eq. 6, then fused
+// with the nearest key-frame's depth propagated into it (eq. 7-9).
 #include "cnnslam/cnn/depth_predictor.h"
 #include "cnnslam/system/odometry.h"
 
@@ -15,6 +16,9 @@ struct CnnDepthSettings {
   // Floor of eq. 6's squared difference, as a relative standard deviation (two maps agreeing by chance at a
   // pixel do not make it exact).
   double min_relative_sigma = 0.02;
+  // Eq. 7-9: fuse the new key-frame's depth with the nearest key-frame's, propagated into it.
+  bool propagate = true;
+  double sigma_p2 = 1e-4;  // white-noise variance added on propagation (m^2), as LSD-SLAM's
 };
 
 class CnnDepthSource : public KeyframeDepthSource {
