@@ -42,7 +42,7 @@ Odometry::Odometry(const camera::PinholeCamera& input_camera, OdometrySettings s
 
 bool Odometry::makeKeyframe(const data::Frame& frame, const cv::Mat& image_proc, const geometry::SE3& T_w_c) {
   cv::Mat depth, var;
-  KeyframeDepthRequest request{frame, undistorter_, image_proc, T_w_c};
+  KeyframeDepthRequest request{frame, undistorter_, image_proc, T_w_c, nullptr, nullptr, geometry::SE3()};
   if (active_) {
     request.previous_depth_m = &active_->depth_m;
     request.previous_var_m2 = &active_->depth_var_m2;
