@@ -9,6 +9,7 @@
 
 #include "cnnslam/camera/camera_yaml.h"
 #include "cnnslam/io/list_dataset.h"
+#include "cnnslam/io/text_lines.h"
 #include "cnnslam/io/trajectory_tum.h"
 #include "cnnslam/util/error.h"
 
@@ -28,12 +29,7 @@ std::unique_ptr<Dataset> openIclNuim(const fs::path& root, const DatasetOptions&
     fs::path rgb, depth;
   };
   std::vector<Row> rows;
-  std::string line;
-  int line_no = 0;
-  while (std::getline(in, line)) {
-    ++line_no;
-    const auto first = line.find_first_not_of(" \t\r");
-    if (first == std::string::npos || line[first] == '#') continue;
+  forEachDataLine(in, [&](std::string& line, int line_no) {
     std::istringstream fields(line);
     double t_depth = 0, t_rgb = 0;
     std::string depth, rgb;
@@ -41,7 +37,7 @@ std::unique_ptr<Dataset> openIclNuim(const fs::path& root, const DatasetOptions&
       throw Error(assoc_path.string() + ": line " + std::to_string(line_no) +
                   ": expected 'N depth/N.png N rgb/N.png'");
     rows.push_back({std::lround(t_rgb), root / rgb, root / depth});
-  }
+  });
 
   // Ground truth: first column is the frame number. Some copies number from 1 while images start at 0;
   // detect that by the counts and shift.

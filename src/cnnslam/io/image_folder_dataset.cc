@@ -7,6 +7,7 @@
 
 #include "cnnslam/camera/camera_yaml.h"
 #include "cnnslam/io/list_dataset.h"
+#include "cnnslam/io/text_lines.h"
 #include "cnnslam/util/error.h"
 
 namespace cnnslam::io {
@@ -35,11 +36,7 @@ std::unique_ptr<Dataset> openImageFolder(const fs::path& root, const DatasetOpti
   std::vector<double> times;
   if (fs::exists(root / "times.txt")) {
     std::ifstream in(root / "times.txt");
-    std::string line;
-    int line_no = 0;
-    while (std::getline(in, line)) {
-      ++line_no;
-      if (line.empty() || line[0] == '#') continue;
+    forEachDataLine(in, [&](const std::string& line, int line_no) {
       std::istringstream fields(line);
       std::string a, b;
       fields >> a >> b;
@@ -52,7 +49,7 @@ std::unique_ptr<Dataset> openImageFolder(const fs::path& root, const DatasetOpti
       if (!std::isfinite(t))
         throw Error((root / "times.txt").string() + ": line " + std::to_string(line_no) + ": not a timestamp");
       times.push_back(t);
-    }
+    });
     if (times.size() != images.size())
       throw Error(root / "times.txt", "has " + std::to_string(times.size()) + " timestamps for " +
                                           std::to_string(images.size()) + " images");

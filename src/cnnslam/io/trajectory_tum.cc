@@ -1,5 +1,7 @@
 #include "cnnslam/io/trajectory_tum.h"
 
+#include "cnnslam/io/text_lines.h"
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -15,12 +17,7 @@ namespace fs = std::filesystem;
 data::Trajectory parseTrajectoryTum(const std::string& text, const std::string& source) {
   data::Trajectory trajectory;
   std::istringstream in(text);
-  std::string line;
-  int line_no = 0;
-  while (std::getline(in, line)) {
-    ++line_no;
-    const auto first = line.find_first_not_of(" \t\r");
-    if (first == std::string::npos || line[first] == '#') continue;
+  forEachDataLine(in, [&](std::string& line, int line_no) {
     // Commas are accepted as separators too (some tools write CSV-like TUM files).
     for (char& c : line)
       if (c == ',') c = ' ';
@@ -47,7 +44,7 @@ data::Trajectory parseTrajectoryTum(const std::string& text, const std::string& 
       throw Error(where + ": timestamp " + std::to_string(v[0]) + " is not after the previous one (" +
                   (v[0] == trajectory.back().timestamp_s ? "duplicate" : "unsorted") + ")");
     trajectory.push_back({v[0], geometry::SE3(q.normalized(), Eigen::Vector3d(v[1], v[2], v[3]))});
-  }
+  });
   return trajectory;
 }
 

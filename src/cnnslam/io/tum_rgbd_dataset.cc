@@ -6,6 +6,7 @@
 #include "cnnslam/camera/camera_yaml.h"
 #include "cnnslam/data/association.h"
 #include "cnnslam/io/list_dataset.h"
+#include "cnnslam/io/text_lines.h"
 #include "cnnslam/io/trajectory_tum.h"
 #include "cnnslam/util/error.h"
 
@@ -22,12 +23,7 @@ std::vector<ListLine> readFileList(const fs::path& list_path, const fs::path& ro
   std::ifstream in(list_path);
   if (!in) throw Error(list_path, "cannot open file list");
   std::vector<ListLine> out;
-  std::string line;
-  int line_no = 0;
-  while (std::getline(in, line)) {
-    ++line_no;
-    const auto first = line.find_first_not_of(" \t\r");
-    if (first == std::string::npos || line[first] == '#') continue;
+  forEachDataLine(in, [&](std::string& line, int line_no) {
     std::istringstream fields(line);
     ListLine entry;
     std::string file;
@@ -39,7 +35,7 @@ std::vector<ListLine> readFileList(const fs::path& list_path, const fs::path& ro
                   (entry.timestamp_s == out.back().timestamp_s ? "duplicate" : "unsorted") + ")");
     entry.file = root / file;
     out.push_back(entry);
-  }
+  });
   return out;
 }
 }  // namespace
