@@ -81,3 +81,97 @@ TEST(DepthWarp, PropagatedVarianceFollowsEquationSeven) {
   EXPECT_FLOAT_EQ(out.at<float>(24, 32), 2.5f);
   EXPECT_NEAR(var.at<float>(24, 32), 0.8f * 0.1f + 0.001f, 1e-6);
 }
+
+#include <opencv2/imgproc.hpp>
+
+#include "cnnslam/depth/epipolar_stereo.h"
+
+
+namespace {
+struct StereoPair {
+  camera::PinholeCamera cam{320, 240, 262.5, 262.5, 159.5, 119.5};
+  cv::Mat kf_gray, cur_gray, kf_depth;
+  geometry::SE3 T_cur_kf;
+};
+
+StereoPair renderPair(double textured, double dt) {
+  StereoPair p;
+  synth::SceneOptions so;
+  so.textured_fraction = textured;
+  const synth::Scene scene = synth::Scene::generate(8, so);
+  const auto motion = synth::CameraMotion::create(scene, synth::MotionKind::Handheld, 5.0, 8);
+  const geometry::SE3 T_w_kf = motion.poseAt(1.0), T_w_cur = motion.poseAt(1.0 + dt);
+  const auto a = synth::render(scene, p.cam, T_w_kf), b = synth::render(scene, p.cam, T_w_cur);
+  cv::Mat ga, gb;
+  cv::cvtColor(a.bgr, ga, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(b.bgr, gb, cv::COLOR_BGR2GRAY);
+  ga.convertTo(p.kf_gray, CV_32F);
+  gb.convertTo(p.cur_gray, CV_32F);
+  p.kf_depth = a.depth_m;
+  p.T_cur_kf = T_w_cur.inverse() * T_w_kf;
+  return p;
+}
+}  // namespace
+
+TEST(EpipolarStereo, RefinesACnnLikePriorOnTexture) {
+  // About 12 cm of baseline at 1.5-4 m: a pixel of disparity is several percent of depth.
+  const StereoPair p = renderPair(1.0, 0.5);
+  // A CNN-like prior: 10% too far, with a 15% standard deviation.
+  const cv::Mat prior = p.kf_depth * 1.1;
+  const cv::Mat prior_var = (prior * 0.15).mul(prior * 0.15);
+  cv::Mat d, u;
+  const auto r = depth::epipolarStereo(p.kf_gray, prior, prior_var, p.cur_gray, p.cam, p.T_cur_kf, {}, d, u);
+  ASSERT_TRUE(r.baseline_ok);
+  EXPECT_GT(r.estimated, 0.2 * 320 * 240) << "a textured scene gives estimates on a good share of the pixels";
+  int n = 0, within5 = 0;
+  double consistent = 0;
+  for (int y = 0; y < 240; ++y)
+    for (int x = 0; x < 320; ++x) {
+      const float est = d.at<float>(y, x), truth = p.kf_depth.at<float>(y, x);
+      if (est <= 0 || truth <= 0) continue;
+      ++n;
+      within5 += std::abs(est - truth) < 0.05f * truth;
+      // The stated uncertainty covers the error (3 sigma) for nearly all estimates.
+      consistent += std::abs(est - truth) < 3 * std::sqrt(u.at<float>(y, x)) + 0.005f;
+    }
+  ASSERT_GT(n, 0);
+  // Measured: 79% (the rest mostly at depth edges and on repetitive texture).
+  EXPECT_GT(within5, 0.75 * n) << "stereo estimates within 5% of the truth (the prior: none, it is 10% off)";
+  EXPECT_GT(consistent / n, 0.95);
+  // Eq. 10-11: fused into the prior, the estimates pull the key-frame towards the truth.
+  cv::Mat fused = prior.clone(), fused_var = prior_var.clone();
+  depth::fuseDepth(fused, fused_var, d, u);
+  int improved = 0, fused_pixels = 0;
+  for (int y = 0; y < 240; ++y)
+    for (int x = 0; x < 320; ++x) {
+      if (d.at<float>(y, x) <= 0) continue;
+      ++fused_pixels;
+      const float truth = p.kf_depth.at<float>(y, x);
+      improved += std::abs(fused.at<float>(y, x) - truth) < std::abs(prior.at<float>(y, x) - truth);
+    }
+  EXPECT_GT(improved, 0.9 * fused_pixels);
+}
+
+TEST(EpipolarStereo, TexturelessAndNoBaselineGiveNoEstimates) {
+  {
+    const StereoPair p = renderPair(0.0, 0.2);  // every surface plain
+    cv::Mat prior = p.kf_depth.clone(), var = (prior * 0.15).mul(prior * 0.15), d, u;
+    const auto r = depth::epipolarStereo(p.kf_gray, prior, var, p.cur_gray, p.cam, p.T_cur_kf, {}, d, u);
+    // Only the edges between plain surfaces carry information: a small share of the image.
+    EXPECT_LT(r.estimated, 0.1 * 320 * 240);
+    const auto textured = renderPair(1.0, 0.2);
+    cv::Mat prior2 = textured.kf_depth.clone(), var2 = (prior2 * 0.15).mul(prior2 * 0.15);
+    const auto r2 =
+        depth::epipolarStereo(textured.kf_gray, prior2, var2, textured.cur_gray, textured.cam, textured.T_cur_kf, {}, d, u);
+    EXPECT_GT(r2.estimated, 3 * r.estimated);
+  }
+  {
+    // Pure rotation: no baseline, nothing to triangulate; the key-frame keeps its prior.
+    const StereoPair p = renderPair(1.0, 0.2);
+    const geometry::SE3 rotation(p.T_cur_kf.so3(), Eigen::Vector3d::Zero());
+    cv::Mat prior = p.kf_depth.clone(), var = (prior * 0.15).mul(prior * 0.15), d, u;
+    const auto r = depth::epipolarStereo(p.kf_gray, prior, var, p.cur_gray, p.cam, rotation, {}, d, u);
+    EXPECT_FALSE(r.baseline_ok);
+    EXPECT_EQ(r.estimated, 0);
+  }
+}
