@@ -21,6 +21,8 @@ void registerRun(CLI::App& root) {
       ->capture_default_str();
   cmd->add_option("--model", args->model, "Depth network card for --depth-source cnn")->capture_default_str();
   cmd->add_option("--threads", args->threads, "CPU threads of the depth network")->capture_default_str();
+  cmd->add_flag("--refine", args->refine,
+                "Experimental: refine the key-frame depth by small-baseline stereo on every frame (eq. 10-11)");
   cmd->add_flag("--no-propagation", args->no_propagation,
                 "Ablation: do not fuse a new key-frame's depth with the previous key-frame's (eq. 7-9)");
   cmd->add_option("--max-frames", args->max_frames, "Stop after this many frames (< 0: all)");

@@ -135,6 +135,8 @@ RunOutcome runPipeline(const RunArgs& args) {
   settings.height = args.height;
   settings.pyramid_levels = args.levels;
   settings.keyframes = args.keyframes;
+  // Refinement only where key-frame depth is an estimate: sensor depth is already better than stereo.
+  settings.refinement.enabled = args.depth_source == "cnn" && args.refine;
   RunRecorder recorder;
   system::Odometry odometry(source->camera(), settings, *depth_source, recorder);
   if (args.anchor_to_gt) {
@@ -181,12 +183,15 @@ RunOutcome runPipeline(const RunArgs& args) {
   if (network)
     run["depth_network"] = {{"name", network->card().name},
                             {"card", network->card().card_path.string()},
-                            {"propagation", !args.no_propagation}};
+                            {"propagation", !args.no_propagation},
+                            {"refinement", args.refine}};
   run["anchored_to_ground_truth"] = args.anchor_to_gt;
   run["processing"] = {{"width", args.width}, {"height", args.height}, {"levels", args.levels}};
   run["counts"] = {{"frames", stats.frames},         {"keyframes", stats.keyframes},
                    {"lost_frames", stats.lost_frames}, {"recoveries", stats.recoveries},
                    {"keyframe_depth_failures", stats.keyframe_depth_failures}};
+  run["counts"]["refined_frames"] = stats.refined_frames;
+  run["counts"]["refined_pixels"] = stats.refined_pixels;
   run["timing"] = {{"wall_s", wall_s},
                    {"fps", wall_s > 0 ? stats.frames / wall_s : 0.0},
                    {"tracking_ms_median", median(recorder.tracking_ms)}};

@@ -15,6 +15,9 @@ struct RunArgs {
   std::string model = "models/pydnet-matterport.yaml";  // depth network card for "cnn"
   int threads = 2;                                       // CPU threads of the network
   bool no_propagation = false;                           // ablation: no eq. 7-9 fusion between key-frames
+  // Frame-wise stereo refinement (eq. 10-11), experimental: on 7-Scenes it does not help yet (ATE Sim(3)
+  // 0.269 m with it, 0.245 m without), so it is off until it is tuned (brightness-robust matching).
+  bool refine = false;
   int camera = -1, max_frames = -1, width = 320, height = 240, levels = 4;
   bool no_progress = false, sequential = true;
   bool anchor_to_gt = false;  // place the first frame at its ground-truth pose (evaluation convenience)

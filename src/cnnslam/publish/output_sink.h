@@ -22,7 +22,7 @@ struct FrameReport {
   float residual_rms = 0.0f;
   double tracking_ms = 0.0;  // the whole frame: preprocess + pyramid + align + key-frame
   // Where the time went (milliseconds) and the Gauss-Newton iterations per pyramid level (finest first).
-  double preprocess_ms = 0.0, pyramid_ms = 0.0, align_ms = 0.0, keyframe_ms = 0.0;
+  double preprocess_ms = 0.0, pyramid_ms = 0.0, align_ms = 0.0, keyframe_ms = 0.0, refine_ms = 0.0;
   std::array<int, 6> iterations{};
   std::string failure;       // why tracking failed, when it did
 };

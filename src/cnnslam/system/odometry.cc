@@ -1,5 +1,8 @@
 #include "cnnslam/system/odometry.h"
 
+#include "cnnslam/depth/depth_warp.h"
+#include "cnnslam/depth/epipolar_stereo.h"
+
 #include <spdlog/spdlog.h>
 
 #include <chrono>
@@ -83,6 +86,26 @@ bool Odometry::makeKeyframe(const data::Frame& frame, const cv::Mat& image_proc,
   report.image_bgr = image_proc;
   sink_.onKeyframe(report);
   return true;
+}
+
+void Odometry::refineKeyframe(const geometry::SE3& T_cur_kf) {
+  Keyframe& kf = *active_;
+  if (kf.depth_m.empty() || kf.depth_var_m2.empty()) return;
+  depth::StereoSettings st;
+  st.stride = settings_.refinement.stride;
+  st.image_noise_sigma = settings_.tracker.image_noise_sigma;
+  const depth::StereoResult r =
+      depth::epipolarStereo(kf.pyramid->level(0).intensity, kf.depth_m, kf.depth_var_m2, current_->level(0).intensity,
+                            undistorter_.output(), T_cur_kf, st, stereo_depth_, stereo_var_);
+  if (!r.baseline_ok || r.estimated == 0) return;  // pure rotation: the key-frame keeps its depth
+  // Eq. 10-11.
+  depth::fuseDepth(kf.depth_m, kf.depth_var_m2, stereo_depth_, stereo_var_);
+  ++stats_.refined_frames;
+  stats_.refined_pixels += r.estimated;
+  if (++kf.refinements_since_rebuild >= settings_.refinement.rebuild_every) {
+    kf.reference.build(*kf.pyramid, undistorter_.output(), kf.depth_m, kf.depth_var_m2, settings_.selection);
+    kf.refinements_since_rebuild = 0;
+  }
 }
 
 publish::FrameReport Odometry::process(const data::Frame& frame) {
@@ -195,6 +218,11 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
       // The new key-frame is the reference of the brightness model from now on.
       a_last_ = b_last_ = 0;
     }
+  }
+  if (!report.new_keyframe && settings_.refinement.enabled) {
+    t0 = Clock::now();
+    refineKeyframe(result.T_cur_ref);
+    report.refine_ms = ms_since(t0);
   }
   return finish(report);
 }

@@ -47,6 +47,13 @@ class SensorDepthSource : public KeyframeDepthSource {
   static float sigma(float z_m) { return 0.0012f + 0.0019f * (z_m - 0.4f) * (z_m - 0.4f); }
 };
 
+// Frame-wise refinement of the active key-frame's depth (paper Sec. 3.4, eq. 10-11), for monocular mode.
+struct RefinementSettings {
+  bool enabled = false;
+  int stride = 2;              // stereo on every stride-th key-frame pixel in x and y (1 = dense)
+  int rebuild_every = 3;       // refresh the tracker's reference points after this many refined frames
+};
+
 struct OdometrySettings {
   int width = 320, height = 240;   // processing resolution (the paper's)
   int pyramid_levels = 4;
@@ -54,11 +61,14 @@ struct OdometrySettings {
   tracking::TrackerSettings tracker;
   tracking::KeyframePolicy keyframes;
   int recovery_keyframes = 5;      // older key-frames kept for re-tracking after a failure
+  RefinementSettings refinement;
 };
 
 struct OdometryStats {
   int frames = 0, keyframes = 0, lost_frames = 0, recoveries = 0;
   int keyframe_depth_failures = 0;
+  int refined_frames = 0;          // frames whose stereo was fused into the key-frame
+  long refined_pixels = 0;
 };
 
 class Odometry {
@@ -86,8 +96,10 @@ class Odometry {
     cv::Mat depth_m, depth_var_m2;  // processing resolution
     std::unique_ptr<image::Pyramid> pyramid;
     tracking::ReferenceFrame reference;
+    int refinements_since_rebuild = 0;
   };
   bool makeKeyframe(const data::Frame& frame, const cv::Mat& image_proc, const geometry::SE3& T_w_c);
+  void refineKeyframe(const geometry::SE3& T_cur_kf);
 
   OdometrySettings settings_;
   camera::Undistorter undistorter_;
@@ -97,6 +109,7 @@ class Odometry {
 
   std::unique_ptr<image::Pyramid> current_;  // reused each frame; swapped into a key-frame when one is made
   cv::Mat gray_, image_proc_;  // reused each frame
+  cv::Mat stereo_depth_, stereo_var_;
   std::shared_ptr<Keyframe> active_;
   std::deque<std::shared_ptr<Keyframe>> recent_;  // for recovery
   geometry::SE3 T_w_initial_;
