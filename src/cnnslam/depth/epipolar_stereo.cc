@@ -1,5 +1,7 @@
 #include "cnnslam/depth/epipolar_stereo.h"
 
+#include "cnnslam/image/interpolation.h"
+
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -8,14 +10,6 @@
 
 namespace cnnslam::depth {
 namespace {
-
-inline float sample(const cv::Mat& img, float x, float y) {
-  const int ix = static_cast<int>(x), iy = static_cast<int>(y);
-  const float fx = x - ix, fy = y - iy;
-  const float* p = img.ptr<float>(iy) + ix;
-  const size_t s = img.step1();
-  return (1 - fy) * ((1 - fx) * p[0] + fx * p[1]) + fy * ((1 - fx) * p[s] + fx * p[s + 1]);
-}
 
 inline bool inside(const cv::Mat& img, float x, float y, float margin) {
   return x >= margin && y >= margin && x < img.cols - 1 - margin && y < img.rows - 1 - margin;
@@ -77,7 +71,7 @@ StereoResult epipolarStereo(const cv::Mat& kf_gray, const cv::Mat& prior_depth_m
       for (int k = -2; k <= 2 && ok; ++k) {
         const double sx = x + k * l_kf.x(), sy = y + k * l_kf.y();
         ok = inside(kf_gray, static_cast<float>(sx), static_cast<float>(sy), 0);
-        if (ok) ref[k + 2] = sample(kf_gray, static_cast<float>(sx), static_cast<float>(sy));
+        if (ok) ref[k + 2] = image::bilinearSample(kf_gray, static_cast<float>(sx), static_cast<float>(sy));
       }
       if (!ok) continue;
 
@@ -123,7 +117,7 @@ StereoResult epipolarStereo(const cv::Mat& kf_gray, const cv::Mat& prior_depth_m
           const float qx = static_cast<float>(c.x() + offsets[k].x()), qy = static_cast<float>(c.y() + offsets[k].y());
           in = inside(cur_gray, qx, qy, 1);
           if (in) {
-            const float r = sample(cur_gray, qx, qy) - ref[k];
+            const float r = image::bilinearSample(cur_gray, qx, qy) - ref[k];
             ssd += r * r;
           }
         }

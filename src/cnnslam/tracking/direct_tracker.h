@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 
 #include "cnnslam/geometry/se3.h"
+#include "cnnslam/image/interpolation.h"
 #include "cnnslam/image/pyramid.h"
 #include "cnnslam/tracking/reference_frame.h"
 
@@ -52,13 +53,6 @@ struct TrackingResult {
 // Jacobian J = dr/d[delta(6) (left-multiplied twist [rho; phi]), a, b], and dr/d(inverse depth of p_ref).
 // Returns false when the point falls behind the camera or outside the image (with a bilinear margin).
 // Shared by the tracker's hot loop (inlined) and the tests that check J against numeric derivatives.
-inline float bilinearSample(const float* img, int stride, float x, float y) {
-  const int ix = static_cast<int>(x), iy = static_cast<int>(y);
-  const float fx = x - ix, fy = y - iy;
-  const float* p = img + iy * stride + ix;
-  return (1 - fy) * ((1 - fx) * p[0] + fx * p[1]) + fy * ((1 - fx) * p[stride] + fx * p[stride + 1]);
-}
-
 struct WarpResidual {
   float r = 0;
   Eigen::Matrix<float, 8, 1> J;
@@ -76,9 +70,9 @@ inline bool warpResidual(const Eigen::Vector3f& p_ref, float i_ref, const image:
   const float max_x = static_cast<float>(K.width) - 2.001f, max_y = static_cast<float>(K.height) - 2.001f;
   if (!(u >= 1.0f && v >= 1.0f && u <= max_x && v <= max_y)) return false;
   const int stride = static_cast<int>(cur.intensity.step1());
-  const float ic = bilinearSample(cur.intensity.ptr<float>(), stride, u, v);
-  const float gx = bilinearSample(cur.grad_x.ptr<float>(), stride, u, v) * K.fx;
-  const float gy = bilinearSample(cur.grad_y.ptr<float>(), stride, u, v) * K.fy;
+  const float ic = image::bilinearSample(cur.intensity.ptr<float>(), stride, u, v);
+  const float gx = image::bilinearSample(cur.grad_x.ptr<float>(), stride, u, v) * K.fx;
+  const float gy = image::bilinearSample(cur.grad_y.ptr<float>(), stride, u, v) * K.fy;
   out.r = ic - (gain * i_ref + b);
   // Gradient times the projection Jacobian: dr/dp_c; rotation columns are dr/dp_c * (-[p_c]x).
   const float J0 = gx * iz;
