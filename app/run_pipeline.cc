@@ -13,10 +13,12 @@
 #include "cnnslam/eval/ate.h"
 #include "cnnslam/eval/plot_svg.h"
 #include "cnnslam/eval/report.h"
+#include "cnnslam/eval/stats.h"
 #include "cnnslam/image/pyramid.h"
 #include "cnnslam/io/frame_source.h"
 #include "cnnslam/io/trajectory_tum.h"
 #include "cnnslam/io/video_source.h"
+#include "cnnslam/publish/recorder.h"
 #include "cnnslam/system/cnn_depth_source.h"
 #include "cnnslam/system/odometry.h"
 #include "cnnslam/util/atomic_file.h"
@@ -31,16 +33,11 @@ namespace {
 std::atomic<bool> g_interrupted{false};
 void onSigint(int) { g_interrupted = true; }
 
-// Collects what the pipeline reports, for the files written at the end.
-class RunRecorder : public publish::OutputSink {
+// Keeps what the pipeline reports for the files written at the end, and logs the first tracking failures.
+class RunRecorder : public publish::Recorder {
  public:
   void onFrame(const publish::FrameReport& r) override {
-    trajectory.push_back({r.timestamp_s, r.T_w_c});
-    tracking_ms.push_back(r.tracking_ms);
-    if (r.tracked && !r.new_keyframe) {
-      usable_share.push_back(r.usable_share);
-      residual_rms.push_back(r.residual_rms);
-    }
+    publish::Recorder::onFrame(r);
     if (!r.tracked && !r.failure.empty()) {
       if (failures_logged_ < 5)
         spdlog::warn("frame {}: tracking failed: {} (usable {:.2f}, residual rms {:.1f})", r.index, r.failure,
@@ -48,25 +45,12 @@ class RunRecorder : public publish::OutputSink {
       if (++failures_logged_ == 5) spdlog::warn("(further tracking failures are counted in the summary only)");
     }
   }
-  void onKeyframe(const publish::KeyframeReport& r) override {
-    keyframes.push_back({r.timestamp_s, r.T_w_kf});
-    keyframe_frames.push_back(r.frame_index);
-  }
-  data::Trajectory trajectory, keyframes;
-  std::vector<int> keyframe_frames;
-  std::vector<double> tracking_ms, usable_share, residual_rms;
 
  private:
   int failures_logged_ = 0;
 };
 
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  const auto k = static_cast<long>(q * static_cast<double>(v.size() - 1));
-  std::nth_element(v.begin(), v.begin() + k, v.end());
-  return v[static_cast<size_t>(k)];
-}
-double median(const std::vector<double>& v) { return percentile(v, 0.5); }
+double median(const std::vector<double>& v) { return eval::percentile(v, 0.5); }
 }  // namespace
 
 RunOutcome runPipeline(const RunArgs& args) {
@@ -189,16 +173,24 @@ RunOutcome runPipeline(const RunArgs& args) {
   run["processing"] = {{"width", args.width}, {"height", args.height}, {"levels", args.levels}};
   run["counts"] = {{"frames", stats.frames},         {"keyframes", stats.keyframes},
                    {"lost_frames", stats.lost_frames}, {"recoveries", stats.recoveries},
-                   {"keyframe_depth_failures", stats.keyframe_depth_failures}};
-  run["counts"]["refined_frames"] = stats.refined_frames;
-  run["counts"]["refined_pixels"] = stats.refined_pixels;
+                   {"keyframe_depth_failures", stats.keyframe_depth_failures},
+                   {"refined_frames", stats.refined_frames}, {"refined_pixels", stats.refined_pixels}};
+  // Quality over frames tracked against an existing key-frame (a new key-frame's own frame says nothing).
+  std::vector<double> tracking_ms, usable_share, residual_rms;
+  for (const auto& r : recorder.frames) {
+    tracking_ms.push_back(r.tracking_ms);
+    if (r.tracked && !r.new_keyframe) {
+      usable_share.push_back(r.usable_share);
+      residual_rms.push_back(r.residual_rms);
+    }
+  }
   run["timing"] = {{"wall_s", wall_s},
                    {"fps", wall_s > 0 ? stats.frames / wall_s : 0.0},
-                   {"tracking_ms_median", median(recorder.tracking_ms)}};
-  run["tracking_quality"] = {{"usable_share_p10", percentile(recorder.usable_share, 0.1)},
-                             {"usable_share_median", median(recorder.usable_share)},
-                             {"residual_rms_median", median(recorder.residual_rms)},
-                             {"residual_rms_p90", percentile(recorder.residual_rms, 0.9)}};
+                   {"tracking_ms_median", median(tracking_ms)}};
+  run["tracking_quality"] = {{"usable_share_p10", eval::percentile(usable_share, 0.1)},
+                             {"usable_share_median", median(usable_share)},
+                             {"residual_rms_median", median(residual_rms)},
+                             {"residual_rms_p90", eval::percentile(residual_rms, 0.9)}};
   run["keyframe_frames"] = recorder.keyframe_frames;
 
   RunOutcome outcome;
@@ -211,7 +203,7 @@ RunOutcome runPipeline(const RunArgs& args) {
   std::printf("  frames %d, key-frames %d, lost %d, recoveries %d\n", stats.frames, stats.keyframes,
               stats.lost_frames, stats.recoveries);
   std::printf("  %.1f fps overall (%.2f s); tracking median %.2f ms/frame\n", wall_s > 0 ? stats.frames / wall_s : 0.0,
-              wall_s, median(recorder.tracking_ms));
+              wall_s, median(tracking_ms));
 
   if (dataset && dataset->hasGroundTruth() && recorder.trajectory.size() >= 3) {
     const data::Trajectory gt = dataset->groundTruth();

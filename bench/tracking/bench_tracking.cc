@@ -15,7 +15,9 @@
 #include <opencv2/core.hpp>
 
 #include "cnnslam/eval/ate.h"
+#include "cnnslam/eval/stats.h"
 #include "cnnslam/io/frame_source.h"
+#include "cnnslam/publish/recorder.h"
 #include "cnnslam/synth/sequence_writer.h"
 #include "cnnslam/system/odometry.h"
 
@@ -28,22 +30,6 @@ struct Sequence {
   camera::PinholeCamera camera;
   std::vector<data::Frame> frames;
 };
-
-class Collect : public publish::OutputSink {
- public:
-  void onFrame(const publish::FrameReport& r) override {
-    reports.push_back(r);
-    trajectory.push_back({r.timestamp_s, r.T_w_c});
-  }
-  std::vector<publish::FrameReport> reports;
-  data::Trajectory trajectory;
-};
-
-double pct(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[static_cast<size_t>(q * (v.size() - 1))];
-}
 
 Sequence renderSynthetic(const std::string& name, synth::MotionKind kind, uint64_t seed, int frames,
                          double path_length_m, double textured) {
@@ -59,7 +45,7 @@ Sequence renderSynthetic(const std::string& name, synth::MotionKind kind, uint64
 }
 
 void runAndPrint(const Sequence& seq) {
-  Collect sink;
+  publish::Recorder sink;
   system::SensorDepthSource depth;
   system::Odometry odo(seq.camera, {}, depth, sink);
   {
@@ -83,7 +69,7 @@ void runAndPrint(const Sequence& seq) {
   double pre = 0, pyr = 0, align = 0, kf = 0;
   double iters[4] = {0, 0, 0, 0};
   int tracked = 0;
-  for (const auto& r : sink.reports) {
+  for (const auto& r : sink.frames) {
     total.push_back(r.tracking_ms);
     if (!r.new_keyframe) non_kf.push_back(r.tracking_ms);
     pre += r.preprocess_ms;
@@ -99,8 +85,8 @@ void runAndPrint(const Sequence& seq) {
   const auto& st = odo.stats();
   std::printf("| %-28s | %5d | %4d | %4d | %6.2f | %8.4f | %8.4f | %6.3f | %6.3f | %6.0f | %2.0f/%2.0f/%2.0f/%2.0f | "
               "%4.1f/%4.1f/%4.1f/%4.1f |\n",
-              seq.name.c_str(), st.frames, st.keyframes, st.lost_frames, path, ate_se3, ate_sim3, pct(total, 0.5),
-              pct(total, 0.9), 1000.0 / pct(total, 0.5), 100 * pre / sum, 100 * pyr / sum, 100 * align / sum,
+              seq.name.c_str(), st.frames, st.keyframes, st.lost_frames, path, ate_se3, ate_sim3, eval::percentile(total, 0.5),
+              eval::percentile(total, 0.9), 1000.0 / eval::percentile(total, 0.5), 100 * pre / sum, 100 * pyr / sum, 100 * align / sum,
               100 * kf / sum, iters[3] / std::max(1, tracked), iters[2] / std::max(1, tracked),
               iters[1] / std::max(1, tracked), iters[0] / std::max(1, tracked));
   std::fflush(stdout);

@@ -3,6 +3,7 @@
 
 #include "cnnslam/eval/ate.h"
 #include "cnnslam/synth/sequence_writer.h"
+#include "cnnslam/publish/recorder.h"
 #include "cnnslam/system/odometry.h"
 
 using namespace cnnslam;
@@ -22,18 +23,6 @@ synth::SynthOptions smallSequence(synth::MotionKind kind, int frames, uint64_t s
   return o;
 }
 
-class Recorder : public publish::OutputSink {
- public:
-  void onFrame(const publish::FrameReport& r) override {
-    reports.push_back(r);
-    trajectory.push_back({r.timestamp_s, r.T_w_c});
-  }
-  void onKeyframe(const publish::KeyframeReport& r) override { keyframes.push_back(r.id); }
-  std::vector<publish::FrameReport> reports;
-  data::Trajectory trajectory;
-  std::vector<int> keyframes;
-};
-
 data::Trajectory groundTruth(const std::vector<data::Frame>& frames) {
   data::Trajectory gt;
   for (const auto& f : frames) gt.push_back({f.timestamp_s, *f.T_w_c_gt});
@@ -45,7 +34,7 @@ double ateSe3(const std::vector<data::Frame>& frames, const data::Trajectory& es
 }
 
 struct Run {
-  Recorder rec;
+  publish::Recorder rec;
   system::OdometryStats stats;
 };
 
@@ -99,16 +88,16 @@ TEST(Odometry, BadFramesAreCountedAndTrackingResumes) {
   const auto run = runOdometry(frames, synth::synthCamera(o));
   EXPECT_EQ(run->stats.lost_frames, 6);
   for (int i : {20, 21, 22, 30, 40, 45}) {
-    EXPECT_FALSE(run->rec.reports[i].tracked) << i;
-    EXPECT_FALSE(run->rec.reports[i].failure.empty()) << i;
+    EXPECT_FALSE(run->rec.frames[i].tracked) << i;
+    EXPECT_FALSE(run->rec.frames[i].failure.empty()) << i;
   }
-  EXPECT_TRUE(run->rec.reports[23].tracked) << "tracking resumes after the black frames";
-  EXPECT_TRUE(run->rec.reports[59].tracked);
+  EXPECT_TRUE(run->rec.frames[23].tracked) << "tracking resumes after the black frames";
+  EXPECT_TRUE(run->rec.frames[59].tracked);
   // The state was not poisoned: the good frames are still accurate.
   data::Trajectory good_est;
   std::vector<data::Frame> good_frames;
   for (size_t i = 0; i < frames.size(); ++i)
-    if (run->rec.reports[i].tracked) {
+    if (run->rec.frames[i].tracked) {
       good_est.push_back(run->rec.trajectory[i]);
       good_frames.push_back(frames[i]);
     }
@@ -120,9 +109,9 @@ TEST(Odometry, ANoiseFrameIsLostOnceAndTrackingGoesOn) {
   auto frames = renderSequence(o);
   cv::randu(frames[35].image_bgr, cv::Scalar::all(0), cv::Scalar::all(255));  // unrelated to the scene
   const auto run = runOdometry(frames, synth::synthCamera(o));
-  EXPECT_FALSE(run->rec.reports[35].tracked);
+  EXPECT_FALSE(run->rec.frames[35].tracked);
   EXPECT_EQ(run->stats.lost_frames, 1);
-  EXPECT_TRUE(run->rec.reports[36].tracked);
+  EXPECT_TRUE(run->rec.frames[36].tracked);
 }
 
 TEST(Odometry, RecoversAgainstAnOlderKeyframe) {
@@ -145,7 +134,7 @@ TEST(Odometry, RecoversAgainstAnOlderKeyframe) {
   // After the jump the poses are right again, i.e. equal to those of the frames they repeat.
   const auto& traj = run->rec.trajectory;
   for (size_t k = 2; k < 20; ++k) {
-    if (!run->rec.reports[n + k - 2].tracked) continue;
+    if (!run->rec.frames[n + k - 2].tracked) continue;
     const geometry::SE3 d = traj[k].T_w_c.inverse() * traj[n + k - 2].T_w_c;
     EXPECT_LT(d.translation().norm(), 0.005) << "repeat of frame " << k;
   }
@@ -167,8 +156,8 @@ TEST(Odometry, NoDepthForTheFirstKeyframe) {
   frames[0].depth_m.setTo(std::nanf(""));
   frames[1].depth_m = cv::Mat();
   const auto run = runOdometry(frames, synth::synthCamera(o));
-  EXPECT_FALSE(run->rec.reports[0].tracked);
-  EXPECT_FALSE(run->rec.reports[1].tracked);
-  EXPECT_TRUE(run->rec.reports[2].tracked) << "the first frame with depth starts the map";
+  EXPECT_FALSE(run->rec.frames[0].tracked);
+  EXPECT_FALSE(run->rec.frames[1].tracked);
+  EXPECT_TRUE(run->rec.frames[2].tracked) << "the first frame with depth starts the map";
   EXPECT_EQ(run->stats.keyframe_depth_failures, 2);
 }

@@ -42,4 +42,11 @@ nlohmann::json ErrorStats::toJson() const {
           {"std", stddev},  {"min", min},   {"max", max}};
 }
 
+double percentile(std::vector<double> values, double q) {
+  if (values.empty()) return 0.0;
+  const auto k = static_cast<std::ptrdiff_t>(q * static_cast<double>(values.size() - 1));
+  std::nth_element(values.begin(), values.begin() + k, values.end());
+  return values[static_cast<std::size_t>(k)];
+}
+
 }  // namespace cnnslam::eval

@@ -23,4 +23,8 @@ struct ErrorStats {
 // All zeros (count 0) for an empty input.
 ErrorStats computeErrorStats(const std::vector<double>& values);
 
+// The value at rank floor(q * (n - 1)) of the sorted values (q in [0, 1]), for timing and quality summaries;
+// 0 for an empty input.
+double percentile(std::vector<double> values, double q);
+
 }  // namespace cnnslam::eval

@@ -1,1 +1,1 @@
-cnnslam_module(publish DEPS cnnslam_geometry ${OpenCV_LIBS})
+cnnslam_module(publish DEPS cnnslam_data cnnslam_geometry ${OpenCV_LIBS})
