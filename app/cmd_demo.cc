@@ -57,16 +57,17 @@ void registerDemo(CLI::App& root) {
     std::printf("  rendered %.1f s of camera motion, %.2f m of path, in %.1f s\n", summary.duration_s,
                 summary.path_length_m, summary.render_seconds);
 
-    // The RGB-D tracker, with the rendered depth for key-frames: it needs no network weights, and the
-    // monocular mode without its stereo refinement (not built yet) says little on rendered scenes.
+    // The RGB-D tracker, with the rendered depth for key-frames: it needs no network weights. (The monocular
+    // mode runs on the same folder with `run --depth-source simulated`.)
     RunArgs run;
     run.dataset = sequence.string();
     run.out = (root_dir / "run").string();
     run.depth_source = "sensor";
     run.anchor_to_gt = true;  // so the ATE without alignment is meaningful too
     run.no_progress = !::isatty(STDERR_FILENO);
-    std::printf("cnnslam demo: tracking it (RGB-D mode: key-frame depth from the rendered depth images; the\n"
-                "  monocular mode needs a depth network: run --depth-source cnn)\n");
+    std::printf("cnnslam demo: tracking it (RGB-D mode: key-frame depth from the rendered depth images; for the\n"
+                "  monocular mode: cnnslam run --depth-source simulated --dataset %s --out DIR)\n",
+                sequence.string().c_str());
     std::fflush(stdout);
     const RunOutcome outcome = runPipeline(run);
     std::printf("cnnslam demo: done.\n  sequence (TUM RGB-D layout): %s\n  results: %s/{trajectory.txt, "

@@ -15,16 +15,20 @@ void registerRun(CLI::App& root) {
   cmd->add_option("--calib", args->calib, "Camera YAML (overrides the dataset's; needed for videos and cameras)");
   cmd->add_option("--out", args->out, "Output folder (created if its parent exists)")->required();
   cmd->add_option("--depth-source", args->depth_source,
-                  "Key-frame depth: 'sensor' (the dataset's depth images: RGB-D odometry) or 'cnn' (monocular, "
-                  "the depth network on each key-frame; no stereo refinement yet)")
-      ->check(CLI::IsMember({"sensor", "cnn"}))
+                  "Key-frame depth: 'cnn' (monocular: the depth network on each key-frame, refined by stereo), "
+                  "'sensor' (the dataset's depth images: RGB-D odometry), 'simulated' (monocular with a "
+                  "simulated network that degrades the dataset's exact depth: rendered sequences), or 'auto' "
+                  "('cnn' when the network's weights are found, else 'sensor' where the dataset has depth)")
+      ->check(CLI::IsMember({"auto", "cnn", "sensor", "simulated"}))
       ->capture_default_str();
-  cmd->add_option("--model", args->model, "Depth network card for --depth-source cnn")->capture_default_str();
+  cmd->add_option("--model", args->model, "Depth network card (monocular mode)")->capture_default_str();
   cmd->add_option("--threads", args->threads, "CPU threads of the depth network")->capture_default_str();
-  cmd->add_flag("--refine", args->refine,
-                "Experimental: refine the key-frame depth by small-baseline stereo on every frame (eq. 10-11)");
+  cmd->add_flag("--no-refine", args->no_refine,
+                "Ablation: no frame-wise stereo refinement of the key-frame depth (eq. 10-11)");
   cmd->add_flag("--no-propagation", args->no_propagation,
                 "Ablation: do not fuse a new key-frame's depth with the previous key-frame's (eq. 7-9)");
+  cmd->add_flag("--no-uncertainty", args->no_uncertainty,
+                "Ablation: a constant prior uncertainty instead of the consistency one (eq. 6)");
   cmd->add_option("--max-frames", args->max_frames, "Stop after this many frames (< 0: all)");
   cmd->add_option("--width", args->width, "Processing width")->capture_default_str();
   cmd->add_option("--height", args->height, "Processing height")->capture_default_str();

@@ -23,6 +23,7 @@
 #include "cnnslam/system/odometry.h"
 #include "cnnslam/util/atomic_file.h"
 #include "cnnslam/util/error.h"
+#include "keyframe_outputs.h"
 #include "progress.h"
 #include "run_pipeline.h"
 
@@ -88,25 +89,50 @@ RunOutcome runPipeline(const RunArgs& args) {
   } else {
     source = io::VideoSource::openCamera(args.camera, calib);
   }
-  if (!dataset && args.depth_source == "sensor")
-    throw Error(source->describe() + ": --depth-source sensor needs a dataset with depth images (videos and "
-                "cameras have none)");
   // Monocular: the depth network is loaded (and its card checked) before anything is written.
+  std::string mode = args.depth_source;
   std::unique_ptr<cnn::OnnxDepthPredictor> network;
-  std::unique_ptr<system::KeyframeDepthSource> depth_source;
-  if (args.depth_source == "cnn") {
+  if (mode == "cnn" || mode == "auto") {
     cnn::OnnxOptions net_options;
     net_options.threads = args.threads;
-    network = std::make_unique<cnn::OnnxDepthPredictor>(cnn::loadModelCard(cnn::resolveModelCardPath(args.model)),
-                                                        net_options);
+    try {
+      network = std::make_unique<cnn::OnnxDepthPredictor>(cnn::loadModelCard(cnn::resolveModelCardPath(args.model)),
+                                                          net_options);
+      mode = "cnn";
+    } catch (const Error& e) {
+      // "auto" falls back to RGB-D only when the default network is simply not there; a card named with
+      // --model that fails to load is an error.
+      if (mode == "cnn" || args.model != RunArgs{}.model || !dataset || !dataset->hasDepth()) {
+        if (mode == "cnn") throw;
+        throw Error(std::string(e.what()) + " (monocular mode needs the depth network; give its card with --model, "
+                    "or --depth-source sensor for a dataset with depth images)");
+      }
+      spdlog::warn("no depth network ({}); running in RGB-D mode on the dataset's depth images", e.what());
+      mode = "sensor";
+    }
+  }
+  if (mode == "sensor" && !dataset)
+    throw Error(source->describe() + ": --depth-source sensor needs a dataset with depth images (videos and "
+                "cameras have none)");
+  if (mode == "simulated" && (!dataset || !dataset->hasDepth()))
+    throw Error(source->describe() + ": --depth-source simulated degrades the dataset's exact depth, and this "
+                "input has none");
+  system::CnnDepthSettings cnn_settings;
+  cnn_settings.propagate = !args.no_propagation;
+  cnn_settings.consistency_uncertainty = !args.no_uncertainty;
+  const cnn::SimulatedDepthNetwork simulated(cnn::SimulatedDepthSettings::realistic());
+  std::unique_ptr<system::KeyframeDepthSource> depth_source;
+  if (mode == "cnn") {
     spdlog::info("depth network: {} ({}, card {})", network->card().name, cnn::toString(network->card().output_kind),
                  network->card().card_path.string());
-    system::CnnDepthSettings cnn_settings;
-    cnn_settings.propagate = !args.no_propagation;
     depth_source = std::make_unique<system::CnnDepthSource>(*network, network->card().name, cnn_settings);
+  } else if (mode == "simulated") {
+    spdlog::info("depth network: simulated (the dataset's depth degraded as a real network errs; not a network)");
+    depth_source = std::make_unique<system::CnnDepthSource>(simulated, cnn_settings);
   } else {
     depth_source = std::make_unique<system::SensorDepthSource>();
   }
+  const bool monocular = mode != "sensor";
   {
     std::error_code ec;
     fs::create_directories(out, ec);
@@ -120,9 +146,13 @@ RunOutcome runPipeline(const RunArgs& args) {
   settings.pyramid_levels = args.levels;
   settings.keyframes = args.keyframes;
   // Refinement only where key-frame depth is an estimate: sensor depth is already better than stereo.
-  settings.refinement.enabled = args.depth_source == "cnn" && args.refine;
+  settings.refinement.enabled = monocular && !args.no_refine;
   RunRecorder recorder;
-  system::Odometry odometry(source->camera(), settings, *depth_source, recorder);
+  KeyframeOutputs keyframe_outputs(out / "keyframes");
+  publish::SinkList sinks;
+  sinks.add(&recorder);
+  sinks.add(&keyframe_outputs);
+  system::Odometry odometry(source->camera(), settings, *depth_source, sinks);
   if (args.anchor_to_gt) {
     if (!dataset || !dataset->hasGroundTruth())
       throw Error(source->describe() + ": --anchor-to-gt needs a dataset with ground truth");
@@ -147,6 +177,7 @@ RunOutcome runPipeline(const RunArgs& args) {
                       odometry.stats().lost_frames);
     }
     if (g_interrupted) ended = "interrupted";
+    odometry.finish();
   } catch (const std::exception& e) {
     // Keep what was gathered: the files below are still written, and run.json says how the run ended.
     ended = std::string("error: ") + e.what();
@@ -163,12 +194,17 @@ RunOutcome runPipeline(const RunArgs& args) {
   nlohmann::json run;
   run["input"] = source->describe();
   run["ended"] = ended;
-  run["depth_source"] = args.depth_source;
-  if (network)
-    run["depth_network"] = {{"name", network->card().name},
-                            {"card", network->card().card_path.string()},
+  run["depth_source"] = mode;
+  if (monocular)
+    run["depth_network"] = {{"name", network ? network->card().name : std::string("simulated")},
+                            {"card", network ? network->card().card_path.string() : std::string()},
+                            {"refinement", !args.no_refine},
                             {"propagation", !args.no_propagation},
-                            {"refinement", args.refine}};
+                            {"consistency_uncertainty", !args.no_uncertainty}};
+  run["keyframe_maps"] = {{"folder", "keyframes"},
+                          {"depth_png_factor", 5000},
+                          {"files", "kf_NNNNNN_{depth,sigma,network}.png: 16-bit, value / 5000 = depth (or its "
+                                    "standard deviation) in map units, metres when metric; _depth_color.png"}};
   run["anchored_to_ground_truth"] = args.anchor_to_gt;
   run["processing"] = {{"width", args.width}, {"height", args.height}, {"levels", args.levels}};
   run["counts"] = {{"frames", stats.frames},         {"keyframes", stats.keyframes},
@@ -200,6 +236,11 @@ RunOutcome runPipeline(const RunArgs& args) {
   outcome.fps = wall_s > 0 ? stats.frames / wall_s : 0.0;
   outcome.ended = ended;
   std::printf("cnnslam run: %s\n", ended.c_str());
+  std::printf("  key-frame depth: %s\n",
+              mode == "sensor" ? "the dataset's depth images (RGB-D)"
+                               : ((network ? network->card().name : std::string("simulated network")) +
+                                  (args.no_refine ? ", not refined" : ", refined by stereo"))
+                                     .c_str());
   std::printf("  frames %d, key-frames %d, lost %d, recoveries %d\n", stats.frames, stats.keyframes,
               stats.lost_frames, stats.recoveries);
   std::printf("  %.1f fps overall (%.2f s); tracking median %.2f ms/frame\n", wall_s > 0 ? stats.frames / wall_s : 0.0,
@@ -230,11 +271,23 @@ RunOutcome runPipeline(const RunArgs& args) {
       }
       outcome.has_ate = true;
       eval::writeTrajectoryPlotSvg(out / "trajectory.svg", results.size() > 1 ? results[1] : results[0], gt,
-                                   "cnnslam " + args.depth_source + " vs ground truth");
+                                   "cnnslam " + mode + " vs ground truth");
+    }
+    // Key-frame depth accuracy (monocular): a relative map is brought to metres by the trajectory's Sim(3)
+    // scale, one number for the whole run.
+    if (monocular && dataset->hasDepth()) {
+      double map_to_metric = 1.0;
+      if (network && !network->card().isMetric())
+        for (const auto& r : results)
+          if (r.alignment == eval::Alignment::Sim3) map_to_metric = r.transform.scale;
+      std::string table;
+      ev["keyframe_depth"] = keyframe_outputs.evaluate(*dataset, odometry.undistorter(), map_to_metric, &table);
+      std::printf("%s", table.c_str());
+      util::writeTextAtomic(out / "eval.json", ev.dump(2) + "\n");
     }
   }
   util::writeTextAtomic(out / "run.json", run.dump(2) + "\n");
-  std::printf("  wrote %s/{trajectory.txt, keyframes.txt, run.json%s}\n", out.string().c_str(),
+  std::printf("  wrote %s/{trajectory.txt, keyframes.txt, keyframes/, run.json%s}\n", out.string().c_str(),
               fs::exists(out / "eval.json") ? ", eval.json, trajectory.svg" : "");
   if (ended != "completed" && ended != "interrupted") throw Error("run ended early: " + ended.substr(7));
   return outcome;

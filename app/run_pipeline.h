@@ -9,15 +9,17 @@
 namespace cnnslam::app {
 
 struct RunArgs {
-  // Key-frame depth: "sensor" (RGB-D) or "cnn" (monocular: the depth network on each key-frame, without the
-  // stereo refinement, which is not built yet; so "sensor" stays the default for now).
-  std::string dataset, video, calib, out, depth_source = "sensor";
+  // Key-frame depth: "cnn" (monocular: the depth network on each key-frame, refined by stereo), "sensor"
+  // (RGB-D: the dataset's depth images), "simulated" (monocular with the simulated network, which degrades
+  // the dataset's exact depth: rendered sequences), or "auto": "cnn" when the network's weights are found,
+  // else "sensor" where the dataset has depth.
+  std::string dataset, video, calib, out, depth_source = "auto";
   std::string model = "models/pydnet-matterport.yaml";  // depth network card for "cnn"
   int threads = 2;                                       // CPU threads of the network
-  bool no_propagation = false;                           // ablation: no eq. 7-9 fusion between key-frames
-  // Frame-wise stereo refinement (eq. 10-11), experimental: on 7-Scenes it does not help yet (ATE Sim(3)
-  // 0.269 m with it, 0.245 m without), so it is off until it is tuned (brightness-robust matching).
-  bool refine = false;
+  // Ablations of the monocular key-frame depth (paper Sec. 3.3-3.4).
+  bool no_refine = false;       // no frame-wise stereo refinement (eq. 10-11)
+  bool no_propagation = false;  // no fusion with the previous key-frame's depth (eq. 7-9)
+  bool no_uncertainty = false;  // a constant prior instead of eq. 6's consistency uncertainty
   int camera = -1, max_frames = -1, width = 320, height = 240, levels = 4;
   bool no_progress = false, sequential = true;
   bool anchor_to_gt = false;  // place the first frame at its ground-truth pose (evaluation convenience)

@@ -366,6 +366,46 @@ TEST(CliRun, CnnDepthRunsMonocularOnAShortSequence) {
   EXPECT_EQ(run["depth_network"]["name"], "pydnet-matterport");
   EXPECT_EQ(run["counts"]["frames"], 20);
   EXPECT_GE(run["counts"]["keyframes"].get<int>(), 1);
+  // Every key-frame's final depth and uncertainty, as 16-bit PNGs at the processing resolution.
+  for (const char* name : {"kf_000000_depth.png", "kf_000000_sigma.png", "kf_000000_network.png"}) {
+    const cv::Mat png = cv::imread((dir / "out" / "keyframes" / name).string(), cv::IMREAD_UNCHANGED);
+    ASSERT_FALSE(png.empty()) << name;
+    EXPECT_EQ(png.type(), CV_16UC1) << name;
+    EXPECT_EQ(png.size(), cv::Size(320, 240)) << name;
+    EXPECT_GT(cv::countNonZero(png), 320 * 240 / 2) << name << ": dense";
+  }
+  EXPECT_TRUE(fs::exists(dir / "out" / "keyframes" / "kf_000000_depth_color.png"));
+  const auto ev = nlohmann::json::parse(std::ifstream(dir / "out" / "eval.json"));
+  const double share = ev["keyframe_depth"]["final"]["keyframe_median_scale"]["frame_mean"]["correct_share"].get<double>();
+  EXPECT_GT(share, 0.10) << "PyDNet's depth at its best scale: about 28% within 10% on this sequence";
+}
+
+TEST(CliRun, MonocularIsTheDefaultWhenTheNetworkIsFound) {
+  CNNSLAM_REQUIRE_SHARED(seq, "data/7scenes-redkitchen-a");
+  CNNSLAM_REQUIRE_SHARED(weights, "models/pydnet-matterport/pydnet_matterport_640x448.onnx");
+  TempDir dir("cnnslam_app");
+  const auto r = runCli("run --no-progress --max-frames 5 --dataset " + q(seq) + " --out " + q(dir / "out"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("pydnet-matterport"), std::string::npos) << "says which network it used:\n" << r.output;
+  const auto run = nlohmann::json::parse(std::ifstream(dir / "out" / "run.json"));
+  EXPECT_EQ(run["depth_source"], "cnn");
+  EXPECT_EQ(run["depth_network"]["refinement"], true);
+}
+
+TEST(CliRun, AutoWithANamedCardThatIsMissingIsAnError) {
+  TempDir dir("cnnslam_app");
+  const fs::path root = makeTum(dir / "seq", {.frames = 2});
+  expectCleanError(runCli("run --no-progress --model " + q(dir / "nope.yaml") + " --dataset " + q(root) + " --out " +
+                          q(dir / "out")),
+                   {(dir / "nope.yaml").string()});
+}
+
+TEST(CliRun, SimulatedNetworkNeedsDepthImages) {
+  TempDir dir("cnnslam_app");
+  const fs::path root = makeTum(dir / "seq", {.frames = 2, .depth = false});
+  expectCleanError(runCli("run --no-progress --depth-source simulated --dataset " + q(root) + " --out " +
+                          q(dir / "out")),
+                   {"simulated", "depth"});
 }
 
 TEST(CliRun, MissingVideoFile) {

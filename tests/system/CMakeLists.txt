@@ -1,1 +1,1 @@
-cnnslam_test(test_system SOURCES test_odometry.cc DEPS cnnslam_system cnnslam_synth cnnslam_eval)
+cnnslam_test(test_system SOURCES test_odometry.cc test_monocular.cc DEPS cnnslam_system cnnslam_synth cnnslam_eval)

@@ -19,6 +19,16 @@ struct SimulatedDepthSettings {
   double bias_max_cycles = 1.5;   // highest frequency of the bias, in cycles across the image
   double noise_relative = 0.01;   // per-pixel Gaussian noise, standard deviation relative to the depth
   std::uint64_t seed = 1;
+
+  // Errors of the size a real network makes on real images (PyDNet on 7-Scenes: about 28% of pixels within
+  // 10% even at its best per-frame scale): local scale errors of +-20%, blurrier borders, 3% pixel noise.
+  static SimulatedDepthSettings realistic() {
+    SimulatedDepthSettings s;
+    s.bias_amplitude = 0.20;
+    s.blur_sigma_px = 6.0;
+    s.noise_relative = 0.03;
+    return s;
+  }
 };
 
 class SimulatedDepthNetwork {

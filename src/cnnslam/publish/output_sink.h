@@ -27,13 +27,17 @@ struct FrameReport {
   std::string failure;       // why tracking failed, when it did
 };
 
+// A key-frame is reported twice: when it is made (final = false), and with its refined depth when it stops
+// being the active key-frame or the run ends (final = true; again if it becomes active once more).
 struct KeyframeReport {
   int id = 0;
+  bool final = false;
   int frame_index = 0;
   double timestamp_s = 0.0;
   geometry::SE3 T_w_kf;
   cv::Mat depth_m;           // processing resolution, 0 = unknown
   cv::Mat depth_var_m2;      // may be empty
+  cv::Mat network_depth_m;   // the depth network's own estimate at the map's scale, before any fusion (monocular)
   cv::Mat image_bgr;         // processing resolution
 };
 

@@ -15,6 +15,7 @@ class Recorder : public OutputSink {
     trajectory.push_back({r.timestamp_s, r.T_w_c});
   }
   void onKeyframe(const KeyframeReport& r) override {
+    if (r.final) return;
     keyframes.push_back({r.timestamp_s, r.T_w_kf});
     keyframe_frames.push_back(r.frame_index);
   }

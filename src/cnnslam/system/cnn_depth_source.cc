@@ -2,16 +2,27 @@
 
 #include <spdlog/spdlog.h>
 
+#include <opencv2/imgproc.hpp>
+
 #include "cnnslam/depth/depth_warp.h"
 #include "cnnslam/util/error.h"
 
 namespace cnnslam::system {
 
 bool CnnDepthSource::depthFor(const KeyframeDepthRequest& request, cv::Mat& depth_m, cv::Mat& depth_var_m2) {
+  network_depth_m_.release();
   request.to_processing.apply(request.raw.image_bgr, bgr_proc_);
   cnn::DepthPrediction prediction;
   try {
-    prediction = predictor_.predict(bgr_proc_, request.to_processing.output());
+    if (simulated_) {
+      if (request.raw.depth_m.empty())
+        throw Error(request.raw.image_path + ": the simulated network needs the frame's exact depth");
+      cv::Mat exact;
+      request.to_processing.apply(request.raw.depth_m, exact, cv::INTER_NEAREST);
+      prediction = simulated_->predict(exact, request.raw.index);
+    } else {
+      prediction = predictor_->predict(bgr_proc_, request.to_processing.output());
+    }
   } catch (const Error& e) {
     spdlog::warn("key-frame at frame {}: depth network failed: {}", request.raw.index, e.what());
     return false;
@@ -32,12 +43,14 @@ bool CnnDepthSource::depthFor(const KeyframeDepthRequest& request, cv::Mat& dept
     if (s > 0) {
       last_scale_ = s;
       depth_m *= s;
+      spdlog::debug("key-frame at frame {}: scale fit {:.4f}", request.raw.index, s);
     } else {
       spdlog::warn("key-frame at frame {}: too little overlap with the previous key-frame to fix the depth "
                    "scale; keeping the network's nominal scale", request.raw.index);
     }
   }
 
+  network_depth_m_ = depth_m.clone();
   // Eq. 6: U = (D_k - D_kj warped)^2 where the neighbour sees the pixel; else the first-key-frame prior.
   depth_var_m2.create(depth_m.size(), CV_32F);
   const float prior = static_cast<float>(settings_.first_relative_sigma * settings_.first_relative_sigma);
@@ -53,7 +66,7 @@ bool CnnDepthSource::depthFor(const KeyframeDepthRequest& request, cv::Mat& dept
         continue;
       }
       ++valid;
-      if (w && w[x] > 0) {
+      if (settings_.consistency_uncertainty && w && w[x] > 0) {
         const float diff = d[x] - w[x];
         u[x] = std::max(diff * diff, floor * d[x] * d[x]);
       } else {

@@ -69,23 +69,37 @@ bool Odometry::makeKeyframe(const data::Frame& frame, const cv::Mat& image_proc,
   // The frame's pyramid becomes the key-frame's; the next frame gets a fresh one.
   kf->pyramid = std::move(current_);
   current_ = std::make_unique<image::Pyramid>(settings_.width, settings_.height, settings_.pyramid_levels);
+  kf->timestamp_s = frame.timestamp_s;
+  undistorter_.apply(frame.image_bgr, kf->image_bgr);
+  kf->network_depth_m = depth_source_.networkDepth();
   if (active_) {
+    reportKeyframe(*active_, true);
     recent_.push_front(active_);
     while (static_cast<int>(recent_.size()) > settings_.recovery_keyframes) recent_.pop_back();
   }
   active_ = kf;
   ++stats_.keyframes;
-
-  publish::KeyframeReport report;
-  report.id = kf->id;
-  report.frame_index = frame.index;
-  report.timestamp_s = frame.timestamp_s;
-  report.T_w_kf = T_w_c;
-  report.depth_m = depth;
-  report.depth_var_m2 = var;
-  report.image_bgr = image_proc;
-  sink_.onKeyframe(report);
+  reportKeyframe(*kf, false);
   return true;
+}
+
+void Odometry::reportKeyframe(const Keyframe& kf, bool final) {
+  publish::KeyframeReport report;
+  report.id = kf.id;
+  report.final = final;
+  report.frame_index = kf.frame_index;
+  report.timestamp_s = kf.timestamp_s;
+  report.T_w_kf = kf.T_w_kf;
+  // Copies: the sink may keep them while the key-frame's own maps go on being refined.
+  report.depth_m = kf.depth_m.clone();
+  report.depth_var_m2 = kf.depth_var_m2.clone();
+  report.network_depth_m = kf.network_depth_m;
+  report.image_bgr = kf.image_bgr;
+  sink_.onKeyframe(report);
+}
+
+void Odometry::finish() {
+  if (active_) reportKeyframe(*active_, true);
 }
 
 void Odometry::refineKeyframe(const geometry::SE3& T_cur_kf) {
@@ -178,6 +192,7 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
       if (r.ok) {
         spdlog::debug("frame {}: recovered against key-frame {}", frame.index, kf->id);
         // The failed key-frame stays available for later recoveries, in the recovered one's place.
+        reportKeyframe(*active_, true);
         *it = active_;
         active_ = kf;
         result = r;

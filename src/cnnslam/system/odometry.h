@@ -36,6 +36,8 @@ class KeyframeDepthSource {
   // Returns false when no usable depth is available for this frame.
   virtual bool depthFor(const KeyframeDepthRequest& request, cv::Mat& depth_m, cv::Mat& depth_var_m2) = 0;
   virtual std::string name() const = 0;
+  // The network's own depth for the last key-frame (at the map's scale, before fusion); empty if none.
+  virtual cv::Mat networkDepth() const { return {}; }
 };
 
 // RGB-D mode: the dataset's depth image, with the Kinect axial noise model for its variance.
@@ -50,7 +52,7 @@ class SensorDepthSource : public KeyframeDepthSource {
 // Frame-wise refinement of the active key-frame's depth (paper Sec. 3.4, eq. 10-11), for monocular mode.
 struct RefinementSettings {
   bool enabled = false;
-  int stride = 2;              // stereo on every stride-th key-frame pixel in x and y (1 = dense)
+  int stride = 1;              // stereo on every stride-th key-frame pixel in x and y (1 = dense, the paper)
   int rebuild_every = 3;       // refresh the tracker's reference points after this many refined frames
 };
 
@@ -79,6 +81,8 @@ class Odometry {
   // Processes one frame and reports it to the sink. Bad frames (another size, all black) are reported as
   // not tracked; the state is not touched by them.
   publish::FrameReport process(const data::Frame& frame);
+  // Reports the active key-frame's final state (its refined depth); call once the input has ended.
+  void finish();
 
   // Where the first frame is placed in the world (default: the identity). Evaluation on datasets may anchor
   // it at the first ground-truth pose, so that ATE without alignment measures drift alone.
@@ -97,9 +101,13 @@ class Odometry {
     std::unique_ptr<image::Pyramid> pyramid;
     tracking::ReferenceFrame reference;
     int refinements_since_rebuild = 0;
+    double timestamp_s = 0;
+    cv::Mat image_bgr;  // processing resolution, colour (for the outputs)
+    cv::Mat network_depth_m;
   };
   bool makeKeyframe(const data::Frame& frame, const cv::Mat& image_proc, const geometry::SE3& T_w_c);
   void refineKeyframe(const geometry::SE3& T_cur_kf);
+  void reportKeyframe(const Keyframe& kf, bool final);
 
   OdometrySettings settings_;
   camera::Undistorter undistorter_;

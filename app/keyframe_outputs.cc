@@ -1,0 +1,103 @@
+#include "keyframe_outputs.h"
+
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <cstdio>
+#include <opencv2/imgproc.hpp>
+
+#include "cnnslam/eval/depth_metrics.h"
+#include "cnnslam/io/image_io.h"
+#include "cnnslam/util/atomic_file.h"
+
+namespace cnnslam::app {
+namespace fs = std::filesystem;
+
+KeyframeOutputs::KeyframeOutputs(fs::path dir, double depth_factor) : dir_(std::move(dir)), depth_factor_(depth_factor) {}
+
+namespace {
+// Turbo colours over the 2nd..98th percentile of the valid depths; unknown pixels black.
+cv::Mat colourDepth(const cv::Mat& depth) {
+  std::vector<float> v;
+  for (int y = 0; y < depth.rows; ++y)
+    for (int x = 0; x < depth.cols; ++x)
+      if (const float d = depth.at<float>(y, x); d > 0 && std::isfinite(d)) v.push_back(d);
+  cv::Mat colour(depth.size(), CV_8UC3, cv::Scalar::all(0));
+  if (v.size() < 2) return colour;
+  std::sort(v.begin(), v.end());
+  const float lo = v[v.size() / 50], hi = std::max(v[v.size() * 49 / 50], lo + 1e-6f);
+  cv::Mat grey(depth.size(), CV_8U, cv::Scalar::all(0)), mask(depth.size(), CV_8U, cv::Scalar::all(0));
+  for (int y = 0; y < depth.rows; ++y)
+    for (int x = 0; x < depth.cols; ++x)
+      if (const float d = depth.at<float>(y, x); d > 0 && std::isfinite(d)) {
+        grey.at<uchar>(y, x) = cv::saturate_cast<uchar>(255.0f * (d - lo) / (hi - lo));
+        mask.at<uchar>(y, x) = 255;
+      }
+  cv::Mat mapped;
+  cv::applyColorMap(grey, mapped, cv::COLORMAP_TURBO);
+  mapped.copyTo(colour, mask);
+  return colour;
+}
+}  // namespace
+
+void KeyframeOutputs::onKeyframe(const publish::KeyframeReport& r) {
+  if (!r.final || r.depth_m.empty()) return;
+  Maps& m = maps_[r.id];
+  m.frame_index = r.frame_index;
+  m.final_depth = r.depth_m;
+  m.network_depth = r.network_depth_m;
+  std::error_code ec;
+  fs::create_directories(dir_, ec);
+  util::requireDirectory(dir_, "key-frame folder");
+  char stem[32];
+  std::snprintf(stem, sizeof stem, "kf_%06d", r.id);
+  const fs::path base = dir_ / stem;
+  io::writeDepthPng(base.string() + "_depth.png", r.depth_m, depth_factor_);
+  if (!r.depth_var_m2.empty()) {
+    cv::Mat sigma;
+    cv::sqrt(cv::max(r.depth_var_m2, 0.0f), sigma);
+    io::writeDepthPng(base.string() + "_sigma.png", sigma, depth_factor_);
+  }
+  util::writeImageAtomic(base.string() + "_depth_color.png", colourDepth(r.depth_m));
+  if (!r.network_depth_m.empty()) io::writeDepthPng(base.string() + "_network.png", r.network_depth_m, depth_factor_);
+}
+
+nlohmann::json KeyframeOutputs::evaluate(const io::Dataset& dataset, const camera::Undistorter& to_processing,
+                                         double map_to_metric, std::string* table) const {
+  if (!dataset.hasDepth() || maps_.empty()) return {};
+  eval::DepthMetricsAccumulator acc[2][2];  // [network, final][run scale, per-key-frame median scale]
+  for (const auto& [id, m] : maps_) {
+    const data::Frame frame = dataset.frame(static_cast<size_t>(m.frame_index));
+    if (frame.depth_m.empty()) continue;
+    cv::Mat gt;
+    to_processing.apply(frame.depth_m, gt, cv::INTER_NEAREST);
+    const cv::Mat* est[2] = {&m.network_depth, &m.final_depth};
+    for (int e = 0; e < 2; ++e) {
+      if (est[e]->empty()) continue;
+      eval::DepthMetricsOptions o;
+      acc[e][0].add(eval::computeDepthMetrics(*est[e] * map_to_metric, gt, o));
+      o.median_scale = true;
+      acc[e][1].add(eval::computeDepthMetrics(*est[e], gt, o));
+    }
+  }
+  nlohmann::json j;
+  j["map_to_metric_scale"] = map_to_metric;
+  const char* names[2] = {"network", "final"};
+  const char* scales[2] = {"run_scale", "keyframe_median_scale"};
+  std::string t = "key-frame depth within 10% of ground truth (share of valid ground-truth pixels)\n"
+                  "estimate    scale                    key-frames  correct  density  abs-rel\n";
+  for (int e = 0; e < 2; ++e)
+    for (int s = 0; s < 2; ++s) {
+      if (acc[e][s].frames() == 0) continue;
+      j[names[e]][scales[s]] = acc[e][s].toJson();
+      char line[160];
+      std::snprintf(line, sizeof line, "%-10s  %-23s  %10zu  %6.1f%%  %6.1f%%  %7.3f\n", names[e],
+                    s == 0 ? "run (Sim3 fit)" : "per key-frame median", acc[e][s].frames(),
+                    100 * acc[e][s].meanCorrectShare(), 100 * acc[e][s].meanDensity(), acc[e][s].meanAbsRel());
+      t += line;
+    }
+  if (table) *table = t;
+  return j;
+}
+
+}  // namespace cnnslam::app

@@ -1,0 +1,43 @@
+#pragma once
+// Key-frame depth outputs of a run: each key-frame's final (refined) depth and its uncertainty written to
+// DIR/keyframes/ as 16-bit PNGs plus a colour PNG, and, where the input has depth ground truth, the depth
+// accuracy of the key-frames as the paper's Fig. 3 / Table 1 count it: the network's own depth vs the
+// final one, side by side.
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "cnnslam/camera/undistorter.h"
+#include "cnnslam/io/frame_source.h"
+#include "cnnslam/publish/output_sink.h"
+
+namespace cnnslam::app {
+
+class KeyframeOutputs : public publish::OutputSink {
+ public:
+  // Depth PNGs hold depth x depth_factor (the TUM convention, 5000 per map unit; metres when the map is
+  // metric) and the standard deviation x depth_factor.
+  explicit KeyframeOutputs(std::filesystem::path dir, double depth_factor = 5000.0);
+  void onKeyframe(const publish::KeyframeReport& report) override;
+
+  int written() const { return static_cast<int>(maps_.size()); }
+
+  // Accuracy of every key-frame's network and final depth against the dataset's depth at the key-frame,
+  // brought to the processing camera. Map depths are scaled to metres two ways: by `map_to_metric`
+  // (the Sim(3) scale of the trajectory fit, 1 for a metric map; honest: one scale for the whole run)
+  // and by each key-frame's median ratio to the ground truth (the best case, as for relative networks).
+  // Returns an empty object when the dataset has no depth.
+  nlohmann::json evaluate(const io::Dataset& dataset, const camera::Undistorter& to_processing, double map_to_metric,
+                          std::string* table = nullptr) const;
+
+ private:
+  struct Maps {
+    int frame_index = 0;
+    cv::Mat network_depth, final_depth;
+  };
+  std::filesystem::path dir_;
+  double depth_factor_;
+  std::map<int, Maps> maps_;
+};
+
+}  // namespace cnnslam::app

@@ -1,0 +1,31 @@
+// `cnnslam run` in monocular mode on a rendered sequence with the simulated network: the whole path from the
+// command line to the outputs, where the truth is exact.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "test_support.h"
+
+namespace fs = std::filesystem;
+using namespace cnnslam::test;
+
+TEST(CliMonocular, SimulatedNetworkOnARenderedSequence) {
+  TempDir dir("cnnslam_mono");
+  const auto s = runCli("synth --frames 90 --width 320 --height 240 --seed 8 --out " + (dir / "seq").string());
+  ASSERT_EQ(s.exit_code, 0) << s.output;
+  const auto r = runCli("run --no-progress --depth-source simulated --anchor-to-gt --dataset " +
+                        (dir / "seq").string() + " --out " + (dir / "out").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto run = nlohmann::json::parse(std::ifstream(dir / "out" / "run.json"));
+  EXPECT_EQ(run["depth_source"], "simulated");
+  EXPECT_EQ(run["counts"]["lost_frames"], 0);
+  const auto ev = nlohmann::json::parse(std::ifstream(dir / "out" / "eval.json"));
+  EXPECT_LT(ev["ate"]["none"]["error_m"]["rmse"].get<double>(), 0.05) << "metric scale from the (simulated) network";
+  const auto& kd = ev["keyframe_depth"];
+  const double network = kd["network"]["run_scale"]["frame_mean"]["correct_share"].get<double>();
+  const double final = kd["final"]["run_scale"]["frame_mean"]["correct_share"].get<double>();
+  EXPECT_GT(final, network) << "propagation and refinement must add correct depth";
+  EXPECT_TRUE(fs::exists(dir / "out" / "keyframes" / "kf_000000_depth.png"));
+}
