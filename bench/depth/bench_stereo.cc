@@ -11,6 +11,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <vector>
+#include <algorithm>
 #include <random>
 #include <string>
 
@@ -85,9 +87,8 @@ int main(int argc, char** argv) try {
     const cv::Mat kf_gray = toGrayFloat(kf.image_bgr, to_proc);
     std::vector<float> ratios;
     long est = 0, est_right = 0, est_prior_right = 0, est_with_gt = 0, est_in2s = 0;
-    const int first = std::getenv("FIRST") ? std::atoi(std::getenv("FIRST")) : 1;
     cv::Mat sd, sv;
-    for (int f = first; f <= frames; ++f) {
+    for (int f = 1; f <= frames; ++f) {
       const data::Frame cur = dataset->frame(static_cast<size_t>(kf_index + f));
       geometry::SE3 T_cur_kf = cur.T_w_c_gt->inverse() * *kf.T_w_c_gt;
       if (pose_noise_mm > 0)
@@ -106,44 +107,7 @@ int main(int argc, char** argv) try {
           if (std::abs(prior.at<float>(y, x) - g) <= 0.1f * g) ++est_prior_right;
           if (std::abs(s - g) <= 2 * std::sqrt(sv.at<float>(y, x))) ++est_in2s;
         }
-      if (const char* g = std::getenv("GATE")) {
-        const float k2 = std::atof(g) * std::atof(g);
-        for (int y = 0; y < sd.rows; ++y)
-          for (int x = 0; x < sd.cols; ++x) {
-            const float a = depth.at<float>(y, x), b = sd.at<float>(y, x);
-            if (b > 0 && (a - b) * (a - b) > k2 * (var.at<float>(y, x) + sv.at<float>(y, x))) sd.at<float>(y, x) = 0;
-          }
-      }
-      if (const char* g = std::getenv("INFL")) sv *= std::atof(g);
       depth::fuseDepth(depth, var, sd, sv);
-    }
-    {
-      const Eigen::Vector3d b = (dataset->frame(kf_index + frames).T_w_c_gt->translation() - kf.T_w_c_gt->translation());
-      std::printf("   baseline over the frames %.3f m, median gt depth %.2f\n", b.norm(), cv::mean(gt, gt > 0)[0]);
-    }
-    {
-      // EXPERIMENT: smooth correction field of log(fused/prior) where stereo made the depth confident.
-      const double sig = std::getenv("SIG") ? std::atof(std::getenv("SIG")) : 15;
-      const double conf = std::getenv("CONF") ? std::atof(std::getenv("CONF")) : 0.25;
-      cv::Mat num(depth.size(), CV_32F, cv::Scalar(0)), den(depth.size(), CV_32F, cv::Scalar(0));
-      const cv::Mat var0 = prior.mul(prior) * 0.04;
-      int nconf = 0;
-      for (int y = 0; y < depth.rows; ++y)
-        for (int x = 0; x < depth.cols; ++x)
-          if (var.at<float>(y, x) < conf * var0.at<float>(y, x) && prior.at<float>(y, x) > 0) {
-            num.at<float>(y, x) = std::log(depth.at<float>(y, x) / prior.at<float>(y, x));
-            den.at<float>(y, x) = 1;
-            ++nconf;
-          }
-      cv::GaussianBlur(num, num, cv::Size(), sig);
-      cv::GaussianBlur(den, den, cv::Size(), sig);
-      cv::Mat corrected = depth.clone();
-      for (int y = 0; y < depth.rows; ++y)
-        for (int x = 0; x < depth.cols; ++x)
-          if (den.at<float>(y, x) > 1e-3f && !(var.at<float>(y, x) < conf * var0.at<float>(y, x)))
-            corrected.at<float>(y, x) = prior.at<float>(y, x) * std::exp(num.at<float>(y, x) / den.at<float>(y, x));
-      std::printf("   confident %d, corrected field within 10%%: %.1f%%\n", nconf,
-                  100 * eval::computeDepthMetrics(corrected, gt).correctShare());
     }
     const double p = eval::computeDepthMetrics(prior, gt).correctShare();
     const double q = eval::computeDepthMetrics(depth, gt).correctShare();
@@ -152,9 +116,11 @@ int main(int argc, char** argv) try {
     std::printf("%8d | %15.1f%% | %15.1f%% | %16.0f | %13.1f%% | %16.1f%%\n", kf_index, 100 * p, 100 * q,
                 static_cast<double>(est) / frames, est_with_gt ? 100.0 * est_right / est_with_gt : 0.0,
                 est_with_gt ? 100.0 * est_prior_right / est_with_gt : 0.0);
-    if (!ratios.empty()) { std::sort(ratios.begin(), ratios.end());
-      std::printf("   stereo/gt ratio p10 %.3f p50 %.3f p90 %.3f\n", ratios[ratios.size()/10], ratios[ratios.size()/2], ratios[ratios.size()*9/10]); }
-    std::printf("   within 2 sigma %.1f%%\n", est_with_gt ? 100.0 * est_in2s / est_with_gt : 0.0);
+    std::sort(ratios.begin(), ratios.end());
+    if (!ratios.empty())
+      std::printf("         | stereo / Kinect p10 %.2f median %.2f p90 %.2f; within 2 sigma %.1f%%\n",
+                  ratios[ratios.size() / 10], ratios[ratios.size() / 2], ratios[ratios.size() * 9 / 10],
+                  100.0 * est_in2s / est_with_gt);
   }
   std::printf("mean     | %15.1f%% | %15.1f%% |\n", 100 * sum_prior / keyframes, 100 * sum_fused / keyframes);
   return 0;
