@@ -12,5 +12,6 @@ void registerInfo(CLI::App& root);     // cmd_info.cc: describe a dataset
 void registerDemo(CLI::App& root);     // cmd_demo.cc: synth + the pipeline on it
 void registerRun(CLI::App& root);      // cmd_run.cc: the pipeline on a dataset, video or camera
 void registerPredict(CLI::App& root);  // cmd_predict.cc: the depth / segmentation networks on images
+void registerView(CLI::App& root);     // cmd_view.cc: a headless picture of a model file
 
 }  // namespace cnnslam::app

@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   cnnslam::app::registerRun(app);
   cnnslam::app::registerDemo(app);
   cnnslam::app::registerPredict(app);
+  cnnslam::app::registerView(app);
 
   try {
     app.parse(argc, argv);

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cnnslam/cnn/depth_predictor.h"
+#include "cnnslam/cnn/segmenter.h"
 #include "cnnslam/eval/ate.h"
 #include "cnnslam/eval/plot_svg.h"
 #include "cnnslam/eval/report.h"
@@ -24,6 +25,7 @@
 #include "cnnslam/util/atomic_file.h"
 #include "cnnslam/util/error.h"
 #include "keyframe_outputs.h"
+#include "model_outputs.h"
 #include "progress.h"
 #include "run_pipeline.h"
 
@@ -133,6 +135,14 @@ RunOutcome runPipeline(const RunArgs& args) {
     depth_source = std::make_unique<system::SensorDepthSource>();
   }
   const bool monocular = mode != "sensor";
+  std::unique_ptr<cnn::OnnxSegmenter> segmenter;
+  if (!args.semantic_model.empty()) {
+    cnn::OnnxOptions seg_options;
+    seg_options.threads = args.threads;
+    segmenter = std::make_unique<cnn::OnnxSegmenter>(
+        cnn::loadModelCard(cnn::resolveModelCardPath(args.semantic_model)), seg_options);
+    spdlog::info("segmentation network: {} ({} classes)", segmenter->card().name, segmenter->classNames().size());
+  }
   {
     std::error_code ec;
     fs::create_directories(out, ec);
@@ -153,6 +163,8 @@ RunOutcome runPipeline(const RunArgs& args) {
   sinks.add(&recorder);
   sinks.add(&keyframe_outputs);
   system::Odometry odometry(source->camera(), settings, *depth_source, sinks);
+  ModelOutputs model_outputs(odometry.processingCamera(), segmenter.get());
+  sinks.add(&model_outputs);
   if (args.anchor_to_gt) {
     if (!dataset || !dataset->hasGroundTruth())
       throw Error(source->describe() + ": --anchor-to-gt needs a dataset with ground truth");
@@ -192,6 +204,12 @@ RunOutcome runPipeline(const RunArgs& args) {
   io::writeTrajectoryTum(out / "keyframes.txt", recorder.keyframes, "cnnslam key-frame poses");
 
   nlohmann::json run;
+  try {
+    run["global_model"] = model_outputs.write(out);
+  } catch (const std::exception& e) {
+    spdlog::error("global model: {}", e.what());
+    if (ended == "completed" || ended == "interrupted") ended = std::string("error: ") + e.what();
+  }
   run["input"] = source->describe();
   run["ended"] = ended;
   run["depth_source"] = mode;
@@ -283,11 +301,18 @@ RunOutcome runPipeline(const RunArgs& args) {
       std::string table;
       ev["keyframe_depth"] = keyframe_outputs.evaluate(*dataset, odometry.undistorter(), map_to_metric, &table);
       std::printf("%s", table.c_str());
+      ev["global_model"] = model_outputs.evaluate(*dataset, odometry.undistorter(), map_to_metric);
+      if (!ev["global_model"].is_null())
+        std::printf("global model projected into the key-frames, within 10%% of ground truth: %.1f%% (run scale), "
+                    "%.1f%% (per key-frame median scale)\n",
+                    100 * ev["global_model"]["within_10_percent_share"].get<double>(),
+                    100 * ev["global_model"]["within_10_percent_share_keyframe_median_scale"].get<double>());
       util::writeTextAtomic(out / "eval.json", ev.dump(2) + "\n");
     }
   }
   util::writeTextAtomic(out / "run.json", run.dump(2) + "\n");
-  std::printf("  wrote %s/{trajectory.txt, keyframes.txt, keyframes/, run.json%s}\n", out.string().c_str(),
+  std::printf("  wrote %s/{trajectory.txt, keyframes.txt, keyframes/, map.ply%s, run.json%s}\n", out.string().c_str(),
+              fs::exists(out / "map_semantic.ply") ? ", map_semantic.ply" : "",
               fs::exists(out / "eval.json") ? ", eval.json, trajectory.svg" : "");
   if (ended != "completed" && ended != "interrupted") throw Error("run ended early: " + ended.substr(7));
   return outcome;

@@ -28,4 +28,22 @@ TEST(CliMonocular, SimulatedNetworkOnARenderedSequence) {
   const double final = kd["final"]["run_scale"]["frame_mean"]["correct_share"].get<double>();
   EXPECT_GT(final, network) << "propagation and refinement must add correct depth";
   EXPECT_TRUE(fs::exists(dir / "out" / "keyframes" / "kf_000000_depth.png"));
+  // The global model: a PLY with points, summarised in run.json, and on the rendered surfaces.
+  EXPECT_GT(run["global_model"]["points"].get<int>(), 5000);
+  EXPECT_GT(ev["global_model"]["within_10_percent_share"].get<double>(), 0.8);
+  const auto v = runCli("view --ply " + (dir / "out" / "map.ply").string() + " --out " + (dir / "shot.png").string() +
+                        " --width 320 --height 240");
+  ASSERT_EQ(v.exit_code, 0) << v.output;
+  EXPECT_GT(fs::file_size(dir / "shot.png"), 1000u);
+}
+
+TEST(CliMonocular, ViewNamesABadModelFile) {
+  TempDir dir("cnnslam_view");
+  {
+    std::ofstream(dir / "bad.ply") << "ply\nformat ascii 1.0\nend_header\n";
+  }
+  const auto v = runCli("view --ply " + (dir / "bad.ply").string() + " --out " + (dir / "shot.png").string());
+  EXPECT_EQ(v.exit_code, 1) << v.output;
+  EXPECT_NE(v.output.find((dir / "bad.ply").string()), std::string::npos) << v.output;
+  EXPECT_FALSE(fs::exists(dir / "shot.png"));
 }

@@ -1,0 +1,118 @@
+#include "model_outputs.h"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <opencv2/imgproc.hpp>
+
+#include "cnnslam/map/model_ply.h"
+#include "cnnslam/util/error.h"
+
+namespace cnnslam::app {
+namespace fs = std::filesystem;
+
+ModelOutputs::ModelOutputs(camera::PinholeCamera processing_camera, cnn::Segmenter* segmenter)
+    : camera_(std::move(processing_camera)), segmenter_(segmenter) {}
+
+void ModelOutputs::onKeyframe(const publish::KeyframeReport& r) {
+  if (!r.final || r.depth_m.empty() || r.image_bgr.empty()) return;
+  std::vector<cv::Mat> probabilities;
+  if (segmenter_) {
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+      probabilities = segmenter_->segment(r.image_bgr).probabilities;
+    } catch (const Error& e) {
+      // The key-frame still enters the model, without a vote.
+      spdlog::warn("key-frame {}: segmentation failed: {}", r.id, e.what());
+    }
+    segment_ms_ += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  }
+  model_.setKeyframe(r.id, r.T_w_kf, r.depth_m, r.depth_var_m2, r.image_bgr, camera_, probabilities);
+  keyframes_[r.id] = {r.frame_index, r.T_w_kf};
+}
+
+nlohmann::json ModelOutputs::write(const fs::path& dir) {
+  map::ModelStats stats;
+  points_ = model_.fuse(&stats);
+  map::writeModelPly(dir / "map.ply", points_, map::PlyColour::Image);
+  const bool semantic = segmenter_ && model_.numClasses() > 0;
+  if (semantic) map::writeModelPly(dir / "map_semantic.ply", points_, map::PlyColour::Class, segmenter_->paletteBgr());
+  nlohmann::json j = {{"points", stats.points},
+                      {"keyframes", stats.keyframes},
+                      {"multi_view_points", stats.multi_view_points},
+                      {"element_size", stats.voxel_size},
+                      {"files", semantic ? std::vector<std::string>{"map.ply", "map_semantic.ply"}
+                                         : std::vector<std::string>{"map.ply"}}};
+  std::printf("  global model: %zu points from %d key-frames (%zu seen by several)", stats.points, stats.keyframes,
+              stats.multi_view_points);
+  if (semantic) {
+    const double share =
+        stats.multi_view_points ? static_cast<double>(stats.consistent_labels) / stats.multi_view_points : 0.0;
+    j["semantic"] = {{"classes", segmenter_->classNames()},
+                     {"consistent_label_share", share},
+                     {"segmentation_ms_total", segment_ms_}};
+    std::vector<std::size_t> counts(segmenter_->classNames().size(), 0);
+    for (const auto& p : points_)
+      if (p.label >= 0 && p.label < static_cast<int>(counts.size())) ++counts[static_cast<std::size_t>(p.label)];
+    nlohmann::json per_class;
+    for (std::size_t k = 0; k < counts.size(); ++k)
+      if (counts[k]) per_class[segmenter_->classNames()[k]] = counts[k];
+    j["semantic"]["points_per_class"] = per_class;
+    std::printf("; %.1f%% of multi-view points keep one label across key-frames", 100 * share);
+  }
+  std::printf("\n");
+  return j;
+}
+
+nlohmann::json ModelOutputs::evaluate(const io::Dataset& dataset, const camera::Undistorter& to_processing,
+                                      double map_to_metric) const {
+  if (!dataset.hasDepth() || points_.empty()) return {};
+  std::size_t compared = 0, correct = 0, correct_median = 0;
+  std::vector<float> z_est, z_gt;
+  cv::Mat zbuf(camera_.height(), camera_.width(), CV_32F);
+  for (const auto& [id, kf] : keyframes_) {
+    const data::Frame frame = dataset.frame(static_cast<size_t>(kf.first));
+    if (frame.depth_m.empty()) continue;
+    cv::Mat gt;
+    to_processing.apply(frame.depth_m, gt, cv::INTER_NEAREST);
+    zbuf.setTo(0.0f);
+    const geometry::SE3 T_c_w = kf.second.inverse();
+    for (const auto& m : points_) {
+      const Eigen::Vector3d p = T_c_w * m.position_w.cast<double>();
+      if (p.z() <= 0) continue;
+      const Eigen::Vector2d uv = camera_.project(p);
+      const int u = static_cast<int>(std::lround(uv.x())), v = static_cast<int>(std::lround(uv.y()));
+      if (u < 0 || v < 0 || u >= zbuf.cols || v >= zbuf.rows) continue;
+      float& z = zbuf.at<float>(v, u);
+      if (z == 0 || p.z() < z) z = static_cast<float>(p.z());
+    }
+    z_est.clear();
+    z_gt.clear();
+    for (int y = 0; y < zbuf.rows; ++y)
+      for (int x = 0; x < zbuf.cols; ++x) {
+        const float z = zbuf.at<float>(y, x), g = gt.at<float>(y, x);
+        if (!(z > 0) || !(g > 0)) continue;
+        ++compared;
+        if (std::abs(z * map_to_metric - g) <= 0.1 * g) ++correct;
+        z_est.push_back(z);
+        z_gt.push_back(g);
+      }
+    // The best scale for this key-frame's view (median ratio), as for relative networks' depth maps.
+    if (z_est.empty()) continue;
+    std::vector<float> ratios(z_est.size());
+    for (std::size_t i = 0; i < z_est.size(); ++i) ratios[i] = z_gt[i] / z_est[i];
+    std::nth_element(ratios.begin(), ratios.begin() + static_cast<long>(ratios.size() / 2), ratios.end());
+    const float s_kf = ratios[ratios.size() / 2];
+    for (std::size_t i = 0; i < z_est.size(); ++i)
+      if (std::abs(z_est[i] * s_kf - z_gt[i]) <= 0.1f * z_gt[i]) ++correct_median;
+  }
+  return {{"compared_pixels", compared},
+          {"within_10_percent_share", compared ? static_cast<double>(correct) / compared : 0.0},
+          {"within_10_percent_share_keyframe_median_scale",
+           compared ? static_cast<double>(correct_median) / compared : 0.0},
+          {"map_to_metric_scale", map_to_metric}};
+}
+
+}  // namespace cnnslam::app

@@ -1,0 +1,42 @@
+#pragma once
+// The global model of a run (paper Sec. 3.5): every key-frame's final depth fused into one model
+// (map/global_model.h), with semantic labels when a segmentation network is given; written as map.ply and
+// map_semantic.ply, and evaluated against the dataset's depth where it has some.
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+
+#include "cnnslam/camera/pinhole_camera.h"
+#include "cnnslam/camera/undistorter.h"
+#include "cnnslam/cnn/segmenter.h"
+#include "cnnslam/io/frame_source.h"
+#include "cnnslam/map/global_model.h"
+#include "cnnslam/publish/output_sink.h"
+
+namespace cnnslam::app {
+
+class ModelOutputs : public publish::OutputSink {
+ public:
+  // `segmenter` may be null (no semantics).
+  ModelOutputs(camera::PinholeCamera processing_camera, cnn::Segmenter* segmenter);
+  void onKeyframe(const publish::KeyframeReport& report) override;
+
+  // Fuses the model and writes DIR/map.ply (and DIR/map_semantic.ply with semantics). Returns the summary
+  // for run.json; prints one line.
+  nlohmann::json write(const std::filesystem::path& dir);
+  // Share of model points within 10% of the dataset's depth when projected into each key-frame (nearest
+  // point per pixel), the map brought to metres by `map_to_metric`. Empty without depth.
+  nlohmann::json evaluate(const io::Dataset& dataset, const camera::Undistorter& to_processing,
+                          double map_to_metric) const;
+
+ private:
+  camera::PinholeCamera camera_;
+  cnn::Segmenter* segmenter_;
+  map::GlobalModel model_;
+  std::map<int, std::pair<int, geometry::SE3>> keyframes_;  // id -> (frame index, pose)
+  std::vector<map::ModelPoint> points_;                     // after write()
+  double segment_ms_ = 0;
+};
+
+}  // namespace cnnslam::app

@@ -1,0 +1,179 @@
+#include "cnnslam/map/global_model.h"
+
+#include <algorithm>
+#include <cmath>
+#include <unordered_map>
+
+#include "cnnslam/util/error.h"
+
+namespace cnnslam::map {
+
+void GlobalModel::setKeyframe(int id, const geometry::SE3& T_w_kf, const cv::Mat& depth, const cv::Mat& var,
+                              const cv::Mat& bgr, const camera::PinholeCamera& camera,
+                              const std::vector<cv::Mat>& class_probabilities) {
+  CV_Assert(depth.type() == CV_32FC1 && bgr.type() == CV_8UC3 && depth.size() == bgr.size());
+  CV_Assert(var.empty() || (var.type() == CV_32FC1 && var.size() == depth.size()));
+  const int classes = static_cast<int>(class_probabilities.size());
+  if (classes > 0) {
+    if (num_classes_ == 0) num_classes_ = classes;
+    if (classes != num_classes_)
+      throw Error("global model: key-frame " + std::to_string(id) + " has " + std::to_string(classes) +
+                  " classes, the model " + std::to_string(num_classes_));
+    for (const auto& p : class_probabilities) CV_Assert(p.type() == CV_32FC1 && p.size() == depth.size());
+  }
+  Contribution c;
+  c.T_w_kf = T_w_kf;
+  const int stride = std::max(1, settings_.stride);
+  const float max_rel2 = static_cast<float>(settings_.max_relative_sigma * settings_.max_relative_sigma);
+  auto point = [&](int x, int y, Eigen::Vector3f& p) {
+    if (x < 0 || y < 0 || x >= depth.cols || y >= depth.rows) return false;
+    const float d = depth.at<float>(y, x);
+    if (!(d > 0) || !std::isfinite(d)) return false;
+    p = camera.unproject({x, y}, d).cast<float>();
+    return true;
+  };
+  std::vector<float> depths;
+  for (int y = 0; y < depth.rows; y += stride) {
+    for (int x = 0; x < depth.cols; x += stride) {
+      Eigen::Vector3f p;
+      if (!point(x, y, p)) continue;
+      const float d = p.z();
+      const float rel2 = var.empty() ? 0.0f : var.at<float>(y, x) / (d * d);
+      if (!(rel2 <= max_rel2)) continue;
+      Sample s;
+      s.p_kf = p;
+      // The normal from the neighbours; none across depth edges (a jump of more than 5%).
+      Eigen::Vector3f px, py;
+      s.n_kf.setZero();
+      if (point(x + 1, y, px) && point(x, y + 1, py) && std::abs(px.z() - d) < 0.05f * d &&
+          std::abs(py.z() - d) < 0.05f * d) {
+        Eigen::Vector3f n = (px - p).cross(py - p);
+        if (n.norm() > 0) {
+          n.normalize();
+          if (n.dot(p) > 0) n = -n;  // towards the camera
+          s.n_kf = n;
+        }
+      }
+      s.colour = bgr.at<cv::Vec3b>(y, x);
+      s.weight = rel2 > 0 ? std::min(1.0f, max_rel2 / rel2) : 1.0f;
+      c.samples.push_back(s);
+      depths.push_back(d);
+      for (int k = 0; k < classes; ++k) c.probabilities.push_back(class_probabilities[k].at<float>(y, x));
+    }
+  }
+  if (!depths.empty()) {
+    auto mid = depths.begin() + static_cast<long>(depths.size() / 2);
+    std::nth_element(depths.begin(), mid, depths.end());
+    c.median_depth = *mid;
+    c.footprint = static_cast<float>(*mid * stride / camera.fx());
+  }
+  keyframes_[id] = std::move(c);
+}
+
+bool GlobalModel::setKeyframePose(int id, const geometry::SE3& T_w_kf) {
+  auto it = keyframes_.find(id);
+  if (it == keyframes_.end()) return false;
+  it->second.T_w_kf = T_w_kf;
+  return true;
+}
+
+namespace {
+struct Accumulator {
+  Eigen::Vector3d position = Eigen::Vector3d::Zero(), normal = Eigen::Vector3d::Zero(), colour = Eigen::Vector3d::Zero();
+  double weight = 0;
+  int observations = 0;
+  int last_keyframe = -1;
+  int first_label = -1;
+  bool consistent = true;
+  std::vector<float> histogram;
+};
+struct KeyHash {
+  std::size_t operator()(const Eigen::Vector3i& k) const {
+    return (static_cast<std::size_t>(k.x()) * 73856093u) ^ (static_cast<std::size_t>(k.y()) * 19349663u) ^
+           (static_cast<std::size_t>(k.z()) * 83492791u);
+  }
+};
+struct KeyEq {
+  bool operator()(const Eigen::Vector3i& a, const Eigen::Vector3i& b) const { return a == b; }
+};
+}  // namespace
+
+std::vector<ModelPoint> GlobalModel::fuse(ModelStats* stats) const {
+  std::vector<float> medians;
+  for (const auto& [id, c] : keyframes_)
+    if (c.footprint > 0) medians.push_back(c.footprint);
+  std::vector<ModelPoint> out;
+  if (stats) *stats = ModelStats{};
+  if (medians.empty()) return out;
+  std::nth_element(medians.begin(), medians.begin() + static_cast<long>(medians.size() / 2), medians.end());
+  const double voxel = settings_.voxel_pixels * medians[medians.size() / 2];
+
+  std::unordered_map<Eigen::Vector3i, Accumulator, KeyHash, KeyEq> voxels;
+  for (const auto& [id, c] : keyframes_) {
+    const Eigen::Matrix3f R = c.T_w_kf.rotationMatrix().cast<float>();
+    const Eigen::Vector3f t = c.T_w_kf.translation().cast<float>();
+    for (std::size_t i = 0; i < c.samples.size(); ++i) {
+      const Sample& s = c.samples[i];
+      const Eigen::Vector3f p = R * s.p_kf + t;
+      const Eigen::Vector3i key((p.cast<double>() / voxel).array().floor().cast<int>());
+      Accumulator& a = voxels[key];
+      a.position += s.weight * p.cast<double>();
+      a.normal += s.weight * (R * s.n_kf).cast<double>();
+      a.colour += s.weight * Eigen::Vector3d(s.colour[0], s.colour[1], s.colour[2]);
+      a.weight += s.weight;
+      if (a.last_keyframe != id) {
+        // One observation (and one vote) per key-frame, however many of its pixels fall in the voxel.
+        a.last_keyframe = id;
+        ++a.observations;
+        if (num_classes_ > 0 && !c.probabilities.empty()) {
+          const float* prob = &c.probabilities[i * static_cast<std::size_t>(num_classes_)];
+          if (a.histogram.empty()) a.histogram.assign(static_cast<std::size_t>(num_classes_), 0.0f);
+          const int own = static_cast<int>(std::max_element(prob, prob + num_classes_) - prob);
+          for (int k = 0; k < num_classes_; ++k) a.histogram[static_cast<std::size_t>(k)] += prob[k];
+          if (a.first_label < 0) a.first_label = own;
+          else if (own != a.first_label) a.consistent = false;
+        }
+      }
+    }
+  }
+  out.reserve(voxels.size());
+  for (const auto& [key, a] : voxels) {
+    if (!(a.weight > 0)) continue;
+    ModelPoint m;
+    m.position_w = (a.position / a.weight).cast<float>();
+    const Eigen::Vector3d n = a.normal / a.weight;
+    if (n.norm() > 0.3) m.normal_w = n.normalized().cast<float>();
+    const Eigen::Vector3d col = a.colour / a.weight;
+    m.colour_bgr = cv::Vec3b(cv::saturate_cast<uchar>(col.x()), cv::saturate_cast<uchar>(col.y()),
+                             cv::saturate_cast<uchar>(col.z()));
+    m.confidence = static_cast<float>(a.weight);
+    m.observations = a.observations;
+    if (!a.histogram.empty()) {
+      const auto best = std::max_element(a.histogram.begin(), a.histogram.end());
+      m.label = static_cast<int>(best - a.histogram.begin());
+      float total = 0;
+      for (float h : a.histogram) total += h;
+      m.label_probability = total > 0 ? *best / total : 0.0f;
+      m.label_consistent = a.consistent;
+    }
+    out.push_back(m);
+    if (stats && a.observations >= 2) {
+      ++stats->multi_view_points;
+      if (!a.histogram.empty() && a.consistent) ++stats->consistent_labels;
+    }
+  }
+  // A stable order (the hash map's is not), so outputs are identical run to run.
+  std::sort(out.begin(), out.end(), [](const ModelPoint& a, const ModelPoint& b) {
+    if (a.position_w.x() != b.position_w.x()) return a.position_w.x() < b.position_w.x();
+    if (a.position_w.y() != b.position_w.y()) return a.position_w.y() < b.position_w.y();
+    return a.position_w.z() < b.position_w.z();
+  });
+  if (stats) {
+    stats->keyframes = static_cast<int>(keyframes_.size());
+    stats->points = out.size();
+    stats->voxel_size = voxel;
+  }
+  return out;
+}
+
+}  // namespace cnnslam::map

@@ -1,0 +1,79 @@
+#pragma once
+// The global model of paper Sec. 3.5: the key-frames' depth maps fused into one set of points with
+// confidence, colour and a class-probability histogram (the Global Segmentation Model idea: each element's
+// label is the average over the key-frames that saw it, so single-frame mistakes are voted away).
+//
+// Each key-frame's contribution is kept in its own camera frame, so a key-frame moved by the pose graph is
+// re-placed by setting its pose; fuse() builds the model from all contributions at their current poses.
+// Elements are voxels about one sample spacing wide at the scene's depth (monocular maps have arbitrary units).
+#include <cstdint>
+#include <map>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core/mat.hpp>
+
+#include "cnnslam/camera/pinhole_camera.h"
+#include "cnnslam/geometry/se3.h"
+
+namespace cnnslam::map {
+
+struct ModelPoint {
+  Eigen::Vector3f position_w = Eigen::Vector3f::Zero();
+  Eigen::Vector3f normal_w = Eigen::Vector3f::Zero();  // unit, towards the cameras; zero when unknown
+  cv::Vec3b colour_bgr{0, 0, 0};
+  float confidence = 0;   // sum over observations of min(1, (max_relative_sigma / (sigma / depth))^2)
+  int observations = 0;   // key-frames that saw the element
+  int label = -1;         // argmax of the averaged class histogram; -1 without semantics
+  float label_probability = 0;
+  bool label_consistent = true;  // every observing key-frame's own argmax agreed
+};
+
+struct GlobalModelSettings {
+  int stride = 2;                   // key-frame pixels taken every stride-th row and column
+  double max_relative_sigma = 0.15; // pixels whose sigma / depth is above this are left out (too uncertain)
+  double voxel_pixels = 1.0;        // element size: this many sampled pixels' footprint at the median depth
+};
+
+struct ModelStats {
+  int keyframes = 0;
+  std::size_t points = 0;
+  std::size_t multi_view_points = 0;    // seen by at least two key-frames
+  std::size_t consistent_labels = 0;    // of those, with one label across all their key-frames
+  double voxel_size = 0;                // map units
+};
+
+class GlobalModel {
+ public:
+  explicit GlobalModel(GlobalModelSettings settings = {}) : settings_(settings) {}
+
+  // Adds (or replaces) key-frame `id`: depth / variance (CV_32F, 0 = unknown), colour (CV_8UC3), all at
+  // `camera`'s resolution; `class_probabilities` (one CV_32F map per class, same size) may be empty.
+  void setKeyframe(int id, const geometry::SE3& T_w_kf, const cv::Mat& depth, const cv::Mat& var, const cv::Mat& bgr,
+                   const camera::PinholeCamera& camera, const std::vector<cv::Mat>& class_probabilities = {});
+  // Re-places a key-frame (after a pose-graph optimisation). Returns false for an unknown id.
+  bool setKeyframePose(int id, const geometry::SE3& T_w_kf);
+
+  std::vector<ModelPoint> fuse(ModelStats* stats = nullptr) const;
+  int numClasses() const { return num_classes_; }
+  int keyframes() const { return static_cast<int>(keyframes_.size()); }
+
+ private:
+  struct Sample {
+    Eigen::Vector3f p_kf, n_kf;
+    cv::Vec3b colour;
+    float weight;
+  };
+  struct Contribution {
+    geometry::SE3 T_w_kf;
+    std::vector<Sample> samples;
+    std::vector<float> probabilities;  // num_classes per sample, in sample order
+    float median_depth = 0;
+    float footprint = 0;  // the sample spacing at the median depth (map units)
+  };
+  GlobalModelSettings settings_;
+  std::map<int, Contribution> keyframes_;
+  int num_classes_ = 0;
+};
+
+}  // namespace cnnslam::map

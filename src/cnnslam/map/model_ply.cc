@@ -1,0 +1,98 @@
+#include "cnnslam/map/model_ply.h"
+
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "cnnslam/util/atomic_file.h"
+#include "cnnslam/util/error.h"
+
+namespace cnnslam::map {
+namespace {
+constexpr const char* kProperties =
+    "property float x\nproperty float y\nproperty float z\n"
+    "property float nx\nproperty float ny\nproperty float nz\n"
+    "property uchar red\nproperty uchar green\nproperty uchar blue\n"
+    "property float confidence\nproperty int class\n";
+constexpr std::size_t kRecordBytes = 6 * 4 + 3 + 4 + 4;
+
+template <typename T>
+void put(std::string& buf, T v) {
+  char b[sizeof(T)];
+  std::memcpy(b, &v, sizeof(T));
+  buf.append(b, sizeof(T));
+}
+template <typename T>
+T get(const char*& p) {
+  T v;
+  std::memcpy(&v, p, sizeof(T));
+  p += sizeof(T);
+  return v;
+}
+}  // namespace
+
+void writeModelPly(const std::filesystem::path& path, const std::vector<ModelPoint>& points, PlyColour colour,
+                   const std::vector<cv::Vec3b>& palette_bgr) {
+  static_assert(sizeof(float) == 4 && sizeof(int) == 4);
+  std::string body;
+  body.reserve(points.size() * kRecordBytes);
+  for (const ModelPoint& m : points) {
+    for (int i = 0; i < 3; ++i) put<float>(body, m.position_w[i]);
+    for (int i = 0; i < 3; ++i) put<float>(body, m.normal_w[i]);
+    cv::Vec3b bgr = m.colour_bgr;
+    if (colour == PlyColour::Class) {
+      bgr = (m.label >= 0 && m.label < static_cast<int>(palette_bgr.size())) ? palette_bgr[static_cast<size_t>(m.label)]
+                                                                            : cv::Vec3b(128, 128, 128);
+      if (bgr == cv::Vec3b(0, 0, 0)) bgr = cv::Vec3b(96, 96, 96);  // background / void: visible, but dim
+    }
+    put<unsigned char>(body, bgr[2]);
+    put<unsigned char>(body, bgr[1]);
+    put<unsigned char>(body, bgr[0]);
+    put<float>(body, m.confidence);
+    put<int>(body, m.label);
+  }
+  std::ostringstream header;
+  header << "ply\nformat binary_little_endian 1.0\ncomment cnnslam global model\nelement vertex " << points.size()
+         << "\n" << kProperties << "end_header\n";
+  util::writeFileAtomic(path, [&](std::ostream& out) {
+    out << header.str();
+    out.write(body.data(), static_cast<std::streamsize>(body.size()));
+  });
+}
+
+std::vector<ModelPoint> readModelPly(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path, "cannot open");
+  std::string line, header;
+  std::size_t count = 0;
+  bool have_count = false;
+  while (std::getline(in, line)) {
+    if (line == "end_header") break;
+    if (line.rfind("element vertex ", 0) == 0) {
+      count = std::stoul(line.substr(15));
+      have_count = true;
+      continue;
+    }
+    if (line.rfind("property", 0) == 0) header += line + "\n";
+    if (line.rfind("format", 0) == 0 && line != "format binary_little_endian 1.0")
+      throw Error(path, "not a binary little-endian PLY");
+  }
+  if (!have_count || header != kProperties) throw Error(path, "not a cnnslam model PLY (other properties)");
+  std::string body(count * kRecordBytes, '\0');
+  in.read(body.data(), static_cast<std::streamsize>(body.size()));
+  if (static_cast<std::size_t>(in.gcount()) != body.size())
+    throw Error(path, "truncated: " + std::to_string(count) + " points announced");
+  std::vector<ModelPoint> points(count);
+  const char* p = body.data();
+  for (ModelPoint& m : points) {
+    for (int i = 0; i < 3; ++i) m.position_w[i] = get<float>(p);
+    for (int i = 0; i < 3; ++i) m.normal_w[i] = get<float>(p);
+    const unsigned char r = get<unsigned char>(p), g = get<unsigned char>(p), b = get<unsigned char>(p);
+    m.colour_bgr = cv::Vec3b(b, g, r);
+    m.confidence = get<float>(p);
+    m.label = get<int>(p);
+  }
+  return points;
+}
+
+}  // namespace cnnslam::map

@@ -1,0 +1,155 @@
+// The global model (paper Sec. 3.5): fused points lie on the rendered surfaces, a re-placed key-frame moves
+// its points, labels are voted across key-frames, and the PLY files round-trip.
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include <opencv2/imgproc.hpp>
+
+#include "cnnslam/map/global_model.h"
+#include "cnnslam/map/model_ply.h"
+#include "cnnslam/synth/sequence_writer.h"
+#include "cnnslam/util/error.h"
+#include "test_support.h"
+
+using namespace cnnslam;
+
+namespace {
+struct Rendered {
+  std::vector<data::Frame> frames;
+  camera::PinholeCamera camera;
+};
+Rendered render(int frames) {
+  synth::SynthOptions o;
+  o.seed = 4;
+  o.num_frames = frames;
+  o.width = 160;
+  o.height = 120;
+  o.supersample = 1;
+  return {synth::renderFrames(o), synth::synthCamera(o)};
+}
+cv::Mat variance(const cv::Mat& depth, double rel_sigma) { return depth.mul(depth) * (rel_sigma * rel_sigma); }
+}  // namespace
+
+TEST(GlobalModel, FusedPointsLieOnTheSurfaces) {
+  const Rendered r = render(40);
+  map::GlobalModel model;
+  for (int i : {0, 20, 39})
+    model.setKeyframe(i, *r.frames[i].T_w_c_gt, r.frames[i].depth_m, variance(r.frames[i].depth_m, 0.01),
+                      r.frames[i].image_bgr, r.camera);
+  map::ModelStats stats;
+  const auto points = model.fuse(&stats);
+  EXPECT_EQ(stats.keyframes, 3);
+  ASSERT_GT(points.size(), 2000u);
+  EXPECT_GT(stats.multi_view_points, points.size() / 4) << "the three views overlap";
+  // Each point seen from frame 0 must be on frame 0's exact surface (to the voxel size).
+  const geometry::SE3 T_c_w = r.frames[0].T_w_c_gt->inverse();
+  int checked = 0, on_surface = 0, with_normal = 0;
+  for (const auto& m : points) {
+    const Eigen::Vector3d p = T_c_w * m.position_w.cast<double>();
+    if (p.z() <= 0) continue;
+    const Eigen::Vector2d uv = r.camera.project(p);
+    if (!r.camera.inImage(uv, 1)) continue;
+    const float d = r.frames[0].depth_m.at<float>(static_cast<int>(std::lround(uv.y())), static_cast<int>(std::lround(uv.x())));
+    if (!(d > 0) || p.z() > d * 1.05) continue;  // hidden from frame 0
+    ++checked;
+    if (std::abs(p.z() - d) < 2.0 * stats.voxel_size + 0.01 * d) ++on_surface;
+    if (m.normal_w.norm() > 0.5) ++with_normal;
+  }
+  ASSERT_GT(checked, 1000);
+  EXPECT_GT(on_surface, 0.95 * checked) << on_surface << " of " << checked;
+  EXPECT_GT(with_normal, 0.8 * checked);
+}
+
+TEST(GlobalModel, UncertainPixelsAreLeftOut) {
+  const Rendered r = render(1);
+  map::GlobalModel model;
+  model.setKeyframe(0, *r.frames[0].T_w_c_gt, r.frames[0].depth_m, variance(r.frames[0].depth_m, 0.5),
+                    r.frames[0].image_bgr, r.camera);
+  EXPECT_TRUE(model.fuse().empty()) << "sigma 50% of the depth is above the 15% limit";
+}
+
+TEST(GlobalModel, ReplacingAKeyframeMovesItsPoints) {
+  const Rendered r = render(1);
+  map::GlobalModel model;
+  const cv::Mat var = variance(r.frames[0].depth_m, 0.01);
+  model.setKeyframe(7, *r.frames[0].T_w_c_gt, r.frames[0].depth_m, var, r.frames[0].image_bgr, r.camera);
+  const auto before = model.fuse();
+  const geometry::SE3 shift(geometry::SO3(), Eigen::Vector3d(0.5, 0, 0));
+  EXPECT_TRUE(model.setKeyframePose(7, shift * *r.frames[0].T_w_c_gt));
+  EXPECT_FALSE(model.setKeyframePose(8, shift));
+  const auto after = model.fuse();
+  ASSERT_GT(before.size(), 100u);
+  Eigen::Vector3d mean_before = Eigen::Vector3d::Zero(), mean_after = Eigen::Vector3d::Zero();
+  for (const auto& m : before) mean_before += m.position_w.cast<double>();
+  for (const auto& m : after) mean_after += m.position_w.cast<double>();
+  mean_before /= static_cast<double>(before.size());
+  mean_after /= static_cast<double>(after.size());
+  EXPECT_NEAR((mean_after - mean_before).x(), 0.5, 0.01);
+  EXPECT_NEAR((mean_after - mean_before).y(), 0.0, 0.01);
+}
+
+TEST(GlobalModel, LabelsAreVotedAcrossKeyframes) {
+  const Rendered r = render(1);
+  const cv::Mat& depth = r.frames[0].depth_m;
+  const cv::Mat var = variance(depth, 0.01);
+  // Three key-frames at the same pose: two say class 1 (0.7), one says class 2 (0.8): class 1 must win.
+  auto probs = [&](int winner, float p) {
+    std::vector<cv::Mat> m(3);
+    for (int k = 0; k < 3; ++k) m[k] = cv::Mat(depth.size(), CV_32F, cv::Scalar(k == winner ? p : (1 - p) / 2));
+    return m;
+  };
+  map::GlobalModel model;
+  model.setKeyframe(0, *r.frames[0].T_w_c_gt, depth, var, r.frames[0].image_bgr, r.camera, probs(1, 0.7f));
+  model.setKeyframe(1, *r.frames[0].T_w_c_gt, depth, var, r.frames[0].image_bgr, r.camera, probs(1, 0.7f));
+  model.setKeyframe(2, *r.frames[0].T_w_c_gt, depth, var, r.frames[0].image_bgr, r.camera, probs(2, 0.8f));
+  map::ModelStats stats;
+  const auto points = model.fuse(&stats);
+  ASSERT_FALSE(points.empty());
+  for (const auto& m : points) {
+    ASSERT_EQ(m.label, 1);
+    EXPECT_EQ(m.observations, 3);
+    EXPECT_FALSE(m.label_consistent);
+  }
+  EXPECT_EQ(stats.consistent_labels, 0u);
+  EXPECT_EQ(stats.multi_view_points, points.size());
+  EXPECT_THROW(model.setKeyframe(3, *r.frames[0].T_w_c_gt, depth, var, r.frames[0].image_bgr, r.camera,
+                                 std::vector<cv::Mat>(2, cv::Mat(depth.size(), CV_32F, cv::Scalar(0.5)))),
+               Error);
+}
+
+TEST(ModelPly, RoundTripsAndNamesATruncatedFile) {
+  test::TempDir dir("cnnslam_ply");
+  std::vector<map::ModelPoint> points(3);
+  for (int i = 0; i < 3; ++i) {
+    points[i].position_w = Eigen::Vector3f(i, 2 * i, -i);
+    points[i].normal_w = Eigen::Vector3f(0, 0, 1);
+    points[i].colour_bgr = cv::Vec3b(10, 20, static_cast<uchar>(30 + i));
+    points[i].confidence = 0.5f * i;
+    points[i].label = i - 1;
+  }
+  const auto path = dir / "map.ply";
+  map::writeModelPly(path, points, map::PlyColour::Image);
+  const auto back = map::readModelPly(path);
+  ASSERT_EQ(back.size(), 3u);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(back[i].position_w, points[i].position_w);
+    EXPECT_EQ(back[i].colour_bgr, points[i].colour_bgr);
+    EXPECT_EQ(back[i].label, points[i].label);
+    EXPECT_FLOAT_EQ(back[i].confidence, points[i].confidence);
+  }
+  map::writeModelPly(dir / "sem.ply", points, map::PlyColour::Class, {cv::Vec3b(0, 0, 0), cv::Vec3b(1, 2, 3)});
+  const auto sem = map::readModelPly(dir / "sem.ply");
+  EXPECT_EQ(sem[0].colour_bgr, cv::Vec3b(128, 128, 128)) << "no class: grey";
+  EXPECT_EQ(sem[2].colour_bgr, cv::Vec3b(1, 2, 3));
+  // Truncate the body.
+  const auto size = std::filesystem::file_size(path);
+  std::filesystem::resize_file(path, size - 5);
+  try {
+    map::readModelPly(path);
+    FAIL() << "a truncated PLY must be an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("truncated"), std::string::npos);
+  }
+}
