@@ -49,7 +49,12 @@ void registerRun(CLI::App& root) {
   cmd->add_flag("--anchor-to-gt", args->anchor_to_gt,
                 "Start at the first frame's ground-truth pose, so that ATE without alignment measures drift");
   cmd->add_flag("--no-progress", args->no_progress, "No progress bar");
-  cmd->add_flag("--sequential", args->sequential, "Deterministic single-threaded processing (the only mode so far)");
+  auto* seq = cmd->add_flag("--sequential", args->sequential,
+                             "Run the depth network in the frame loop: identical results run to run (the default, "
+                             "except for live cameras)");
+  cmd->add_flag("--async", args->async,
+                "Run the depth network in the background while frames are tracked (the default for live cameras)")
+      ->excludes(seq);
 
   cmd->callback([args] { runPipeline(*args); });
 }

@@ -155,6 +155,8 @@ RunOutcome runPipeline(const RunArgs& args) {
   settings.height = args.height;
   settings.pyramid_levels = args.levels;
   settings.keyframes = args.keyframes;
+  const bool async = args.async || (args.camera >= 0 && !args.sequential);
+  settings.async_keyframes = async;
   // Refinement only where key-frame depth is an estimate: sensor depth is already better than stereo.
   settings.refinement.enabled = monocular && !args.no_refine;
   RunRecorder recorder;
@@ -224,6 +226,7 @@ RunOutcome runPipeline(const RunArgs& args) {
                           {"files", "kf_NNNNNN_{depth,sigma,network}.png: 16-bit, value / 5000 = depth (or its "
                                     "standard deviation) in map units, metres when metric; _depth_color.png"}};
   run["anchored_to_ground_truth"] = args.anchor_to_gt;
+  run["keyframe_depth_in_background"] = async;
   run["processing"] = {{"width", args.width}, {"height", args.height}, {"levels", args.levels}};
   run["counts"] = {{"frames", stats.frames},         {"keyframes", stats.keyframes},
                    {"lost_frames", stats.lost_frames}, {"recoveries", stats.recoveries},

@@ -3,7 +3,10 @@
 // propagated neighbour), and after the frame-wise stereo refinement (eq. 10-11).
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
 #include <map>
+#include <thread>
 
 #include <opencv2/imgproc.hpp>
 
@@ -146,4 +149,87 @@ TEST(Monocular, PureRotationKeepsTheNetworkDepthAndTracks) {
   EXPECT_EQ(l.lost, 0);
   EXPECT_EQ(l.refined_pixels, 0) << "no baseline, no stereo";
   EXPECT_NEAR(l.final, l.made, 1e-9);
+}
+
+namespace {
+// The simulated network made slow (as a real one is), so the odometry runs it in the background.
+class SlowSource : public system::KeyframeDepthSource {
+ public:
+  explicit SlowSource(system::CnnDepthSource& inner) : inner_(inner) {}
+  Prediction predict(const data::Frame& raw, const camera::Undistorter& u) override {
+    std::this_thread::sleep_for(std::chrono::milliseconds(30));
+    ++predictions;
+    return inner_.predict(raw, u);
+  }
+  bool complete(const system::KeyframeDepthRequest& r, Prediction p, cv::Mat& d, cv::Mat& v) override {
+    return inner_.complete(r, std::move(p), d, v);
+  }
+  bool slow() const override { return true; }
+  std::string name() const override { return "slow simulated"; }
+  cv::Mat networkDepth() const override { return inner_.networkDepth(); }
+  std::atomic<int> predictions{0};
+
+ private:
+  system::CnnDepthSource& inner_;
+};
+}  // namespace
+
+// The paper's threads: key-frame depth predicted in the background while frames are tracked against the
+// previous key-frame. Every key-frame started is completed and reported, and the tracking stays metric.
+TEST(Monocular, KeyframeDepthInTheBackground) {
+  synth::SynthOptions o;
+  o.seed = 3;
+  o.num_frames = 90;
+  o.width = 320;
+  o.height = 240;
+  o.supersample = 1;
+  const auto seq = synth::renderFrames(o);
+  cnn::SimulatedDepthNetwork network(cnn::SimulatedDepthSettings::realistic());
+  system::CnnDepthSource inner(network);
+  SlowSource slow(inner);
+  system::OdometrySettings settings;
+  settings.refinement.enabled = true;
+  settings.async_keyframes = true;
+  Stages stages;
+  system::OdometryStats stats;
+  {
+    system::Odometry odo(synth::synthCamera(o), settings, slow, stages);
+    odo.setInitialPose(*seq[0].T_w_c_gt);
+    for (const auto& f : seq) odo.process(f);
+    odo.finish();
+    stats = odo.stats();
+  }
+  EXPECT_EQ(stats.lost_frames, 0);
+  EXPECT_GE(stats.keyframes, 2);
+  EXPECT_EQ(stats.keyframes + stats.keyframe_depth_failures, slow.predictions.load())
+      << "every prediction started becomes a key-frame (or a counted failure)";
+  for (const auto& [id, m] : stages.maps) EXPECT_FALSE(m.final.empty()) << "key-frame " << id << " never finished";
+  data::Trajectory gt;
+  for (const auto& f : seq) gt.push_back({f.timestamp_s, *f.T_w_c_gt});
+  eval::AteOptions ao;
+  ao.alignment = eval::Alignment::None;
+  EXPECT_LT(eval::computeAte(gt, stages.trajectory, ao).error_m.rmse, 0.05);
+}
+
+// Destroying the odometry while a prediction runs must wait for it, not crash.
+TEST(Monocular, DestroyedWithAPredictionRunning) {
+  synth::SynthOptions o;
+  o.seed = 3;
+  o.num_frames = 40;
+  o.width = 320;
+  o.height = 240;
+  o.supersample = 1;
+  const auto seq = synth::renderFrames(o);
+  cnn::SimulatedDepthNetwork network(cnn::SimulatedDepthSettings::realistic());
+  system::CnnDepthSource inner(network);
+  SlowSource slow(inner);
+  system::OdometrySettings settings;
+  settings.async_keyframes = true;
+  settings.keyframes.max_relative_translation = 0.01;  // key-frames at once
+  publish::Recorder rec;
+  {
+    system::Odometry odo(synth::synthCamera(o), settings, slow, rec);
+    for (const auto& f : seq) odo.process(f);
+  }
+  EXPECT_GE(slow.predictions.load(), 2);
 }

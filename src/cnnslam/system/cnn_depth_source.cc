@@ -9,22 +9,34 @@
 
 namespace cnnslam::system {
 
-bool CnnDepthSource::depthFor(const KeyframeDepthRequest& request, cv::Mat& depth_m, cv::Mat& depth_var_m2) {
-  network_depth_m_.release();
-  request.to_processing.apply(request.raw.image_bgr, bgr_proc_);
-  cnn::DepthPrediction prediction;
+KeyframeDepthSource::Prediction CnnDepthSource::predict(const data::Frame& raw,
+                                                       const camera::Undistorter& to_processing) {
+  Prediction p;
   try {
+    cnn::DepthPrediction prediction;
     if (simulated_) {
-      if (request.raw.depth_m.empty())
-        throw Error(request.raw.image_path + ": the simulated network needs the frame's exact depth");
+      if (raw.depth_m.empty()) throw Error(raw.image_path + ": the simulated network needs the frame's exact depth");
       cv::Mat exact;
-      request.to_processing.apply(request.raw.depth_m, exact, cv::INTER_NEAREST);
-      prediction = simulated_->predict(exact, request.raw.index);
+      to_processing.apply(raw.depth_m, exact, cv::INTER_NEAREST);
+      prediction = simulated_->predict(exact, raw.index);
     } else {
-      prediction = predictor_->predict(bgr_proc_, request.to_processing.output());
+      cv::Mat bgr;
+      to_processing.apply(raw.image_bgr, bgr);
+      prediction = predictor_->predict(bgr, to_processing.output());
     }
+    p.depth_m = prediction.depth_m;
+    p.metric = prediction.metric;
   } catch (const Error& e) {
-    spdlog::warn("key-frame at frame {}: depth network failed: {}", request.raw.index, e.what());
+    p.error = e.what();
+  }
+  return p;
+}
+
+bool CnnDepthSource::complete(const KeyframeDepthRequest& request, Prediction prediction, cv::Mat& depth_m,
+                              cv::Mat& depth_var_m2) {
+  network_depth_m_.release();
+  if (prediction.depth_m.empty()) {
+    spdlog::warn("key-frame at frame {}: depth network failed: {}", request.raw.index, prediction.error);
     return false;
   }
   depth_m = prediction.depth_m;

@@ -32,7 +32,10 @@ class CnnDepthSource : public KeyframeDepthSource {
   // Synthetic sequences: the simulated network degrades each key-frame's exact depth (its Frame::depth_m).
   CnnDepthSource(const cnn::SimulatedDepthNetwork& simulated, CnnDepthSettings settings = {})
       : simulated_(&simulated), name_("simulated"), settings_(settings) {}
-  bool depthFor(const KeyframeDepthRequest& request, cv::Mat& depth_m, cv::Mat& depth_var_m2) override;
+  Prediction predict(const data::Frame& raw, const camera::Undistorter& to_processing) override;
+  bool complete(const KeyframeDepthRequest& request, Prediction prediction, cv::Mat& depth_m,
+                cv::Mat& depth_var_m2) override;
+  bool slow() const override { return simulated_ == nullptr; }
   std::string name() const override { return name_; }
   cv::Mat networkDepth() const override { return network_depth_m_; }
   // Scale applied to the last relative prediction (1 for metric networks).
@@ -44,7 +47,6 @@ class CnnDepthSource : public KeyframeDepthSource {
   std::string name_;
   CnnDepthSettings settings_;
   double last_scale_ = 1.0;
-  cv::Mat bgr_proc_;
   cv::Mat network_depth_m_;  // the last prediction at the map's scale
 };
 

@@ -6,15 +6,29 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <future>
 
 #include <opencv2/imgproc.hpp>
 
 namespace cnnslam::system {
 
-bool SensorDepthSource::depthFor(const KeyframeDepthRequest& request, cv::Mat& depth_m, cv::Mat& depth_var_m2) {
-  if (request.raw.depth_m.empty()) return false;
+KeyframeDepthSource::Prediction SensorDepthSource::predict(const data::Frame& raw,
+                                                          const camera::Undistorter& to_processing) {
+  Prediction p;
+  p.metric = true;
+  if (raw.depth_m.empty()) {
+    p.error = "the frame has no depth image";
+    return p;
+  }
   // Nearest neighbour: interpolating depth would invent surfaces between foreground and background.
-  request.to_processing.apply(request.raw.depth_m, depth_m, cv::INTER_NEAREST);
+  to_processing.apply(raw.depth_m, p.depth_m, cv::INTER_NEAREST);
+  return p;
+}
+
+bool SensorDepthSource::complete(const KeyframeDepthRequest&, Prediction prediction, cv::Mat& depth_m,
+                                 cv::Mat& depth_var_m2) {
+  if (prediction.depth_m.empty()) return false;
+  depth_m = prediction.depth_m;
   depth_var_m2.create(depth_m.size(), CV_32F);
   int valid = 0;
   for (int y = 0; y < depth_m.rows; ++y) {
@@ -44,6 +58,35 @@ Odometry::Odometry(const camera::PinholeCamera& input_camera, OdometrySettings s
       current_(std::make_unique<image::Pyramid>(settings.width, settings.height, settings.pyramid_levels)) {}
 
 bool Odometry::makeKeyframe(const data::Frame& frame, const cv::Mat& image_proc, const geometry::SE3& T_w_c) {
+  // The frame's pyramid goes with the key-frame; the next frame gets a fresh one.
+  std::unique_ptr<image::Pyramid> pyramid = std::move(current_);
+  current_ = std::make_unique<image::Pyramid>(settings_.width, settings_.height, settings_.pyramid_levels);
+  if (settings_.async_keyframes && active_ && depth_source_.slow()) {
+    // The network runs in the background; frames go on being tracked against the active key-frame.
+    pending_ = std::make_unique<PendingKeyframe>();
+    pending_->raw = frame;
+    pending_->raw.image_bgr = frame.image_bgr.clone();  // the caller may reuse its buffers
+    if (!frame.depth_m.empty()) pending_->raw.depth_m = frame.depth_m.clone();
+    pending_->image_proc = image_proc.clone();
+    pending_->T_w_c = T_w_c;
+    pending_->pyramid = std::move(pyramid);
+    const data::Frame* raw = &pending_->raw;
+    pending_->prediction =
+        std::async(std::launch::async, [this, raw] { return depth_source_.predict(*raw, undistorter_); });
+    return false;
+  }
+  return completeKeyframe(frame, image_proc, T_w_c, std::move(pyramid), depth_source_.predict(frame, undistorter_));
+}
+
+bool Odometry::completePending(bool wait) {
+  if (!pending_) return false;
+  if (!wait && pending_->prediction.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return false;
+  std::unique_ptr<PendingKeyframe> p = std::move(pending_);
+  return completeKeyframe(p->raw, p->image_proc, p->T_w_c, std::move(p->pyramid), p->prediction.get());
+}
+
+bool Odometry::completeKeyframe(const data::Frame& frame, const cv::Mat& image_proc, const geometry::SE3& T_w_c,
+                                std::unique_ptr<image::Pyramid> pyramid, KeyframeDepthSource::Prediction prediction) {
   cv::Mat depth, var;
   KeyframeDepthRequest request{frame, undistorter_, image_proc, T_w_c, nullptr, nullptr, geometry::SE3()};
   if (active_) {
@@ -51,12 +94,12 @@ bool Odometry::makeKeyframe(const data::Frame& frame, const cv::Mat& image_proc,
     request.previous_var_m2 = &active_->depth_var_m2;
     request.T_w_previous = active_->T_w_kf;
   }
-  if (!depth_source_.depthFor(request, depth, var)) {
+  if (!depth_source_.complete(request, std::move(prediction), depth, var)) {
     ++stats_.keyframe_depth_failures;
     return false;
   }
   auto kf = std::make_shared<Keyframe>();
-  kf->reference.build(*current_, undistorter_.output(), depth, var, settings_.selection);
+  kf->reference.build(*pyramid, undistorter_.output(), depth, var, settings_.selection);
   if (kf->reference.level(0).size() < 50) {
     ++stats_.keyframe_depth_failures;
     return false;
@@ -66,9 +109,7 @@ bool Odometry::makeKeyframe(const data::Frame& frame, const cv::Mat& image_proc,
   kf->T_w_kf = T_w_c;
   kf->depth_m = depth;
   kf->depth_var_m2 = var;
-  // The frame's pyramid becomes the key-frame's; the next frame gets a fresh one.
-  kf->pyramid = std::move(current_);
-  current_ = std::make_unique<image::Pyramid>(settings_.width, settings_.height, settings_.pyramid_levels);
+  kf->pyramid = std::move(pyramid);
   kf->timestamp_s = frame.timestamp_s;
   undistorter_.apply(frame.image_bgr, kf->image_bgr);
   kf->network_depth_m = depth_source_.networkDepth();
@@ -99,7 +140,13 @@ void Odometry::reportKeyframe(const Keyframe& kf, bool final) {
 }
 
 void Odometry::finish() {
+  completePending(true);
   if (active_) reportKeyframe(*active_, true);
+}
+
+Odometry::~Odometry() {
+  // A prediction still running uses this object's depth source and undistorter: wait for it.
+  if (pending_ && pending_->prediction.valid()) pending_->prediction.wait();
 }
 
 void Odometry::refineKeyframe(const geometry::SE3& T_cur_kf) {
@@ -177,6 +224,16 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
     return finish(report);
   }
 
+  bool keyframe_changed = false;
+  if (pending_) {
+    // A key-frame whose depth has arrived becomes the active one before this frame is tracked.
+    t0 = Clock::now();
+    if (completePending(++pending_->frames_since > settings_.max_pending_frames)) {
+      keyframe_changed = true;
+      a_last_ = b_last_ = 0;  // the brightness model is relative to the key-frame
+    }
+    report.keyframe_ms = ms_since(t0);
+  }
   auto attempt = [&](const Keyframe& kf, const geometry::SE3& T_w_init) {
     return tracker_.track(kf.reference, *current_, T_w_init.inverse() * kf.T_w_kf, a_last_, b_last_, typical_rms_);
   };
@@ -222,22 +279,24 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
   const float rms_floor = 2.0f * settings_.tracker.image_noise_sigma;
   const float typical_before = std::max(typical_rms_, rms_floor);
   typical_rms_ = typical_rms_ == 0 ? result.residual_rms : 0.95f * typical_rms_ + 0.05f * result.residual_rms;
-  if (settings_.keyframes.reason(result.T_cur_ref, active_->reference.meanDepth(), result.inside_share,
+  // Refinement first: this frame's pyramid is current_ until a key-frame is made of it.
+  if (settings_.refinement.enabled) {
+    t0 = Clock::now();
+    refineKeyframe(result.T_cur_ref);
+    report.refine_ms = ms_since(t0);
+  }
+  if (!pending_ && !keyframe_changed &&
+      settings_.keyframes.reason(result.T_cur_ref, active_->reference.meanDepth(), result.inside_share,
                                  result.residual_rms, typical_before)) {
     t0 = Clock::now();
     const bool made = makeKeyframe(frame, image_proc_, T_w_c);
-    report.keyframe_ms = ms_since(t0);
+    report.keyframe_ms += ms_since(t0);
     if (made) {
       report.new_keyframe = true;
       report.keyframe_id = active_->id;
       // The new key-frame is the reference of the brightness model from now on.
       a_last_ = b_last_ = 0;
     }
-  }
-  if (!report.new_keyframe && settings_.refinement.enabled) {
-    t0 = Clock::now();
-    refineKeyframe(result.T_cur_ref);
-    report.refine_ms = ms_since(t0);
   }
   return finish(report);
 }

@@ -3,6 +3,7 @@
 // active key-frame, and a new key-frame is started when the pose is far from it. Key-frame depth comes
 // from a KeyframeDepthSource (the sensor in RGB-D mode; the CNN and stereo refinement in monocular mode).
 #include <deque>
+#include <future>
 #include <memory>
 #include <optional>
 #include <string>
@@ -29,12 +30,27 @@ struct KeyframeDepthRequest {
   geometry::SE3 T_w_previous;
 };
 
-// Gives a new key-frame its depth (and variance) at the processing resolution.
+// Gives a new key-frame its depth (and variance) at the processing resolution, in two steps: predict() is
+// the slow part (a network) and may run on another thread while frames are tracked, given only the frame;
+// complete() is fast and needs the nearest key-frame as it is when the prediction is ready.
 class KeyframeDepthSource {
  public:
+  struct Prediction {
+    cv::Mat depth_m;      // processing resolution, 0 = unknown
+    bool metric = false;  // metres (metric network, eq. 5 applied), else relative units
+    std::string error;    // why there is none
+  };
   virtual ~KeyframeDepthSource() = default;
-  // Returns false when no usable depth is available for this frame.
-  virtual bool depthFor(const KeyframeDepthRequest& request, cv::Mat& depth_m, cv::Mat& depth_var_m2) = 0;
+  // Thread-safe with respect to complete() and everything else of the source: it reads only its arguments.
+  virtual Prediction predict(const data::Frame& raw, const camera::Undistorter& to_processing) = 0;
+  // Returns false when no usable depth results.
+  virtual bool complete(const KeyframeDepthRequest& request, Prediction prediction, cv::Mat& depth_m,
+                        cv::Mat& depth_var_m2) = 0;
+  // Whether predict() is slow enough to be worth running in the background.
+  virtual bool slow() const { return false; }
+  bool depthFor(const KeyframeDepthRequest& request, cv::Mat& depth_m, cv::Mat& depth_var_m2) {
+    return complete(request, predict(request.raw, request.to_processing), depth_m, depth_var_m2);
+  }
   virtual std::string name() const = 0;
   // The network's own depth for the last key-frame (at the map's scale, before fusion); empty if none.
   virtual cv::Mat networkDepth() const { return {}; }
@@ -43,7 +59,9 @@ class KeyframeDepthSource {
 // RGB-D mode: the dataset's depth image, with the Kinect axial noise model for its variance.
 class SensorDepthSource : public KeyframeDepthSource {
  public:
-  bool depthFor(const KeyframeDepthRequest& request, cv::Mat& depth_m, cv::Mat& depth_var_m2) override;
+  Prediction predict(const data::Frame& raw, const camera::Undistorter& to_processing) override;
+  bool complete(const KeyframeDepthRequest& request, Prediction prediction, cv::Mat& depth_m,
+                cv::Mat& depth_var_m2) override;
   std::string name() const override { return "sensor"; }
   // sigma_z(z) of a Kinect-like sensor (Nguyen et al. 2012): 0.0012 + 0.0019 (z - 0.4)^2 metres.
   static float sigma(float z_m) { return 0.0012f + 0.0019f * (z_m - 0.4f) * (z_m - 0.4f); }
@@ -64,6 +82,13 @@ struct OdometrySettings {
   tracking::KeyframePolicy keyframes;
   int recovery_keyframes = 5;      // older key-frames kept for re-tracking after a failure
   RefinementSettings refinement;
+  // Run a slow depth source (a network) in the background while frames are tracked against the active
+  // key-frame (the paper's threads); the new key-frame becomes active once its depth is there. Results then
+  // depend on timing; false (sequential) is deterministic.
+  bool async_keyframes = false;
+  // A pending key-frame is waited for once this many frames were tracked past it (about a third of a
+  // second of video): a dataset read faster than real time would otherwise outrun the old key-frame.
+  int max_pending_frames = 4;
 };
 
 struct OdometryStats {
@@ -77,11 +102,15 @@ class Odometry {
  public:
   Odometry(const camera::PinholeCamera& input_camera, OdometrySettings settings, KeyframeDepthSource& depth_source,
            publish::OutputSink& sink);
+  ~Odometry();
+  Odometry(const Odometry&) = delete;
+  Odometry& operator=(const Odometry&) = delete;
 
   // Processes one frame and reports it to the sink. Bad frames (another size, all black) are reported as
   // not tracked; the state is not touched by them.
   publish::FrameReport process(const data::Frame& frame);
-  // Reports the active key-frame's final state (its refined depth); call once the input has ended.
+  // Completes a key-frame whose depth is still being predicted, and reports the active key-frame's final
+  // state (its refined depth); call once the input has ended.
   void finish();
 
   // Where the first frame is placed in the world (default: the identity). Evaluation on datasets may anchor
@@ -105,7 +134,21 @@ class Odometry {
     cv::Mat image_bgr;  // processing resolution, colour (for the outputs)
     cv::Mat network_depth_m;
   };
+  struct PendingKeyframe {
+    data::Frame raw;
+    cv::Mat image_proc;
+    geometry::SE3 T_w_c;
+    std::unique_ptr<image::Pyramid> pyramid;
+    std::future<KeyframeDepthSource::Prediction> prediction;
+    int frames_since = 0;
+  };
+  // Makes a key-frame of the current frame (its pyramid is current_); with async_keyframes it may only
+  // start one (pending_) and return false.
   bool makeKeyframe(const data::Frame& frame, const cv::Mat& image_proc, const geometry::SE3& T_w_c);
+  bool completeKeyframe(const data::Frame& frame, const cv::Mat& image_proc, const geometry::SE3& T_w_c,
+                        std::unique_ptr<image::Pyramid> pyramid, KeyframeDepthSource::Prediction prediction);
+  // Makes the pending key-frame active if its depth is ready (or waits for it); true when one was made.
+  bool completePending(bool wait);
   void refineKeyframe(const geometry::SE3& T_cur_kf);
   void reportKeyframe(const Keyframe& kf, bool final);
 
@@ -119,6 +162,7 @@ class Odometry {
   cv::Mat gray_, image_proc_;  // reused each frame
   cv::Mat stereo_depth_, stereo_var_;
   std::shared_ptr<Keyframe> active_;
+  std::unique_ptr<PendingKeyframe> pending_;
   std::deque<std::shared_ptr<Keyframe>> recent_;  // for recovery
   geometry::SE3 T_w_initial_;
   geometry::SE3 T_w_last_, T_last_prev_;          // last pose and the last inter-frame motion (velocity)
