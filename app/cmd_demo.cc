@@ -1,11 +1,12 @@
 // `cnnslam demo`: the embedded default. Renders a short synthetic sequence with exact ground truth into a
-// temporary folder, runs what exists of the pipeline on it, and prints what it did and where it wrote.
+// temporary folder, runs the monocular pipeline on it, and prints what it did and where it wrote.
 #include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 
+#include "cnnslam/cnn/model_card.h"
 #include "cnnslam/synth/sequence_writer.h"
 #include "cnnslam/util/error.h"
 #include "commands.h"
@@ -57,25 +58,32 @@ void registerDemo(CLI::App& root) {
     std::printf("  rendered %.1f s of camera motion, %.2f m of path, in %.1f s\n", summary.duration_s,
                 summary.path_length_m, summary.render_seconds);
 
-    // The RGB-D tracker, with the rendered depth for key-frames: it needs no network weights. (The monocular
-    // mode runs on the same folder with `run --depth-source simulated`.)
+    // The monocular pipeline: with the depth network when its weights are found, else with the simulated
+    // network (the rendered depth, degraded as a real network errs), so the demo needs no data at all.
     RunArgs run;
     run.dataset = sequence.string();
     run.out = (root_dir / "run").string();
-    run.depth_source = "sensor";
+    run.depth_source = "simulated";
+    try {
+      cnn::loadModelCard(cnn::resolveModelCardPath(run.model));
+      run.depth_source = "cnn";
+    } catch (const Error&) {
+    }
     run.anchor_to_gt = true;  // so the ATE without alignment is meaningful too
     run.no_progress = !::isatty(STDERR_FILENO);
-    std::printf("cnnslam demo: tracking it (RGB-D mode: key-frame depth from the rendered depth images; for the\n"
-                "  monocular mode: cnnslam run --depth-source simulated --dataset %s --out DIR)\n",
-                sequence.string().c_str());
+    std::printf("cnnslam demo: monocular SLAM on it with %s\n",
+                run.depth_source == "cnn" ? "the depth network (models/pydnet-matterport.yaml)"
+                                          : "the simulated depth network (no network weights found)");
     std::fflush(stdout);
     const RunOutcome outcome = runPipeline(run);
-    std::printf("cnnslam demo: done.\n  sequence (TUM RGB-D layout): %s\n  results: %s/{trajectory.txt, "
-                "run.json, eval.json, trajectory.svg}\n",
-                sequence.string().c_str(), run.out.c_str());
+    std::printf("cnnslam demo: done.\n  sequence (TUM RGB-D layout): %s\n  results: %s/{trajectory.txt, keyframes.txt, "
+                "keyframes/, map.ply, run.json, eval.json, trajectory.svg}\n  picture of the model: cnnslam view "
+                "--ply %s/map.ply --out model.png\n",
+                sequence.string().c_str(), run.out.c_str(), run.out.c_str());
     if (outcome.has_ate)
-      std::printf("  ATE (SE(3) aligned) %.4f m over %d frames, %d key-frames, %d lost\n", outcome.ate_se3_rmse_m,
-                  outcome.frames, outcome.keyframes, outcome.lost_frames);
+      std::printf("  ATE %.4f m (SE(3) aligned), %.4f m (Sim(3)) over %d frames, %d key-frames, %d lost\n",
+                  outcome.ate_se3_rmse_m, outcome.ate_sim3_rmse_m, outcome.frames, outcome.keyframes,
+                  outcome.lost_frames);
   });
 }
 

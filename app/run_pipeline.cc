@@ -7,6 +7,8 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "cnnslam/cnn/depth_predictor.h"
@@ -54,6 +56,15 @@ class RunRecorder : public publish::Recorder {
 };
 
 double median(const std::vector<double>& v) { return eval::percentile(v, 0.5); }
+
+// The process's peak resident memory (VmHWM), MiB; 0 where /proc is not there.
+double peakMemoryMib() {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind("VmHWM:", 0) == 0) return std::atof(line.c_str() + 6) / 1024.0;
+  return 0.0;
+}
 }  // namespace
 
 RunOutcome runPipeline(const RunArgs& args) {
@@ -241,9 +252,26 @@ RunOutcome runPipeline(const RunArgs& args) {
       residual_rms.push_back(r.residual_rms);
     }
   }
+  // Where the time went: per stage, the total over the run and the median per frame.
+  nlohmann::json stages;
+  const std::pair<const char*, double publish::FrameReport::*> stage_fields[] = {
+      {"preprocess", &publish::FrameReport::preprocess_ms}, {"pyramid", &publish::FrameReport::pyramid_ms},
+      {"align", &publish::FrameReport::align_ms},           {"keyframe", &publish::FrameReport::keyframe_ms},
+      {"refine", &publish::FrameReport::refine_ms}};
+  for (const auto& [name, field] : stage_fields) {
+    std::vector<double> v;
+    double total = 0;
+    for (const auto& r : recorder.frames) {
+      v.push_back(r.*field);
+      total += r.*field;
+    }
+    stages[name] = {{"total_s", total / 1000.0}, {"median_ms", median(v)}};
+  }
   run["timing"] = {{"wall_s", wall_s},
                    {"fps", wall_s > 0 ? stats.frames / wall_s : 0.0},
-                   {"tracking_ms_median", median(tracking_ms)}};
+                   {"tracking_ms_median", median(tracking_ms)},
+                   {"stages", stages},
+                   {"peak_memory_mib", peakMemoryMib()}};
   run["tracking_quality"] = {{"usable_share_p10", eval::percentile(usable_share, 0.1)},
                              {"usable_share_median", median(usable_share)},
                              {"residual_rms_median", median(residual_rms)},
@@ -264,8 +292,12 @@ RunOutcome runPipeline(const RunArgs& args) {
                                      .c_str());
   std::printf("  frames %d, key-frames %d, lost %d, recoveries %d\n", stats.frames, stats.keyframes,
               stats.lost_frames, stats.recoveries);
-  std::printf("  %.1f fps overall (%.2f s); tracking median %.2f ms/frame\n", wall_s > 0 ? stats.frames / wall_s : 0.0,
-              wall_s, median(tracking_ms));
+  std::printf("  %.1f fps overall (%.2f s); tracking median %.2f ms/frame; peak memory %.0f MiB\n",
+              wall_s > 0 ? stats.frames / wall_s : 0.0, wall_s, median(tracking_ms), peakMemoryMib());
+  std::printf("  time per stage (s): align %.2f, refine %.2f, key-frames %.2f, pyramid %.2f, preprocess %.2f\n",
+              stages["align"]["total_s"].get<double>(), stages["refine"]["total_s"].get<double>(),
+              stages["keyframe"]["total_s"].get<double>(), stages["pyramid"]["total_s"].get<double>(),
+              stages["preprocess"]["total_s"].get<double>());
 
   if (dataset && dataset->hasGroundTruth() && recorder.trajectory.size() >= 3) {
     const data::Trajectory gt = dataset->groundTruth();

@@ -2,7 +2,7 @@
 # bench_monocular: the monocular pipeline (issue 5's figures) end to end through `cnnslam run`, as a table.
 #   bash bench/system/bench_monocular.sh [BUILD_DIR]   (default build/)
 # 1. 7-Scenes redkitchen frames 0-599 with PyDNet: the full system and each ablation (--no-refine,
-#    --no-propagation, --no-uncertainty): ATE (none / SE3 / Sim3, metres; the unaligned figure uses the card's
+#    --no-propagation, --no-uncertainty), and the network in the background (--async): ATE (none / SE3 / Sim3, metres; the unaligned figure uses the card's
 #    nominal scale at the first key-frame and the first ground-truth pose), key-frame depth within 10% of the
 #    Kinect (network vs final, at the run's Sim(3) scale and at each key-frame's median scale), fps, lost frames.
 # 2. Rendered sequences (seeds 3, 8, 11; textured, texture-less and pure rotation) with the simulated network:
@@ -30,11 +30,13 @@ def share(which, scale):
 print(f"{label:<34} {ate['none']:7.3f} {ate['se3']:7.3f} {ate['sim3']:7.3f}  "
       f"{share('network','run_scale'):5.1f} {share('final','run_scale'):5.1f}  "
       f"{share('network','keyframe_median_scale'):5.1f} {share('final','keyframe_median_scale'):5.1f}  "
-      f"{run['timing']['fps']:6.1f} {run['counts']['keyframes']:4d} {run['counts']['lost_frames']:4d}")
+      f"{run['timing']['fps']:6.1f} {run['counts']['keyframes']:4d} {run['counts']['lost_frames']:4d} "
+      f"{run['timing'].get('peak_memory_mib', 0):6.0f}  cnn+kf {run['timing']['stages']['keyframe']['total_s']:5.1f}s "
+      f"refine {run['timing']['stages']['refine']['total_s']:4.1f}s align {run['timing']['stages']['align']['total_s']:4.1f}s")
 PY
 }
 header() {
-  echo "run                                ATE m: none     se3    sim3  | depth within 10% (%): run scale  kf median | fps   kf  lost"
+  echo "run                                ATE m: none     se3    sim3  | depth within 10% (%): run scale  kf median | fps   kf  lost  MiB   time per stage"
   echo "                                                                 network final  network final"
 }
 
@@ -42,7 +44,7 @@ seq="$shared/data/7scenes-redkitchen-a"
 if [ -d "$seq" ] && [ -f "$shared/models/pydnet-matterport/pydnet_matterport_640x448.onnx" ]; then
   echo "== 7-Scenes redkitchen frames 0-599, monocular, PyDNet (2 CPU threads for the network)"
   header
-  for flags in "" "--no-refine" "--no-propagation" "--no-uncertainty"; do
+  for flags in "" "--no-refine" "--no-propagation" "--no-uncertainty" "--async"; do
     "$cli" run --no-progress --depth-source cnn --anchor-to-gt --dataset "$seq" --out "$work/7s" $flags > "$work/log" 2>&1 \
       || { tail -3 "$work/log"; exit 1; }
     row "pydnet ${flags:-(full system)}" "$work/7s"
