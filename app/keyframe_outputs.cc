@@ -13,7 +13,8 @@
 namespace cnnslam::app {
 namespace fs = std::filesystem;
 
-KeyframeOutputs::KeyframeOutputs(fs::path dir, double depth_factor) : dir_(std::move(dir)), depth_factor_(depth_factor) {}
+KeyframeOutputs::KeyframeOutputs(fs::path dir, double depth_factor, bool keep_for_evaluation)
+    : dir_(std::move(dir)), depth_factor_(depth_factor), keep_(keep_for_evaluation) {}
 
 namespace {
 // Turbo colours over the 2nd..98th percentile of the valid depths; unknown pixels black.
@@ -42,10 +43,12 @@ cv::Mat colourDepth(const cv::Mat& depth) {
 
 void KeyframeOutputs::onKeyframe(const publish::KeyframeReport& r) {
   if (!r.final || r.depth_m.empty()) return;
-  Maps& m = maps_[r.id];
-  m.frame_index = r.frame_index;
-  m.final_depth = r.depth_m;
-  m.network_depth = r.network_depth_m;
+  if (keep_) {
+    Maps& m = maps_[r.id];
+    m.frame_index = r.frame_index;
+    m.final_depth = r.depth_m;
+    m.network_depth = r.network_depth_m;
+  }
   std::error_code ec;
   fs::create_directories(dir_, ec);
   util::requireDirectory(dir_, "key-frame folder");

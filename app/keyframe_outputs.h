@@ -17,10 +17,12 @@ class KeyframeOutputs : public publish::OutputSink {
  public:
   // Depth PNGs hold depth x depth_factor (the TUM convention, 5000 per map unit; metres when the map is
   // metric) and the standard deviation x depth_factor.
-  explicit KeyframeOutputs(std::filesystem::path dir, double depth_factor = 5000.0);
+  // keep_for_evaluation: keep every key-frame's maps in memory for evaluate() (else only files are written,
+  // so a long live run does not grow).
+  explicit KeyframeOutputs(std::filesystem::path dir, double depth_factor = 5000.0, bool keep_for_evaluation = true);
   void onKeyframe(const publish::KeyframeReport& report) override;
 
-  int written() const { return static_cast<int>(maps_.size()); }
+  int kept() const { return static_cast<int>(maps_.size()); }
 
   // Accuracy of every key-frame's network and final depth against the dataset's depth at the key-frame,
   // brought to the processing camera. Map depths are scaled to metres two ways: by `map_to_metric`
@@ -37,6 +39,7 @@ class KeyframeOutputs : public publish::OutputSink {
   };
   std::filesystem::path dir_;
   double depth_factor_;
+  bool keep_;
   std::map<int, Maps> maps_;
 };
 

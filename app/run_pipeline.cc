@@ -113,8 +113,8 @@ RunOutcome runPipeline(const RunArgs& args) {
                                                           net_options);
       mode = "cnn";
     } catch (const Error& e) {
-      // "auto" falls back to RGB-D only when the default network is simply not there; a card named with
-      // --model that fails to load is an error.
+      // "auto" falls back to RGB-D when the default network cannot be loaded (its weights are not there, most
+      // often), saying why; a card named with --model that fails to load is an error.
       if (mode == "cnn" || args.model != RunArgs{}.model || !dataset || !dataset->hasDepth()) {
         if (mode == "cnn") throw;
         throw Error(std::string(e.what()) + " (monocular mode needs the depth network; give its card with --model, "
@@ -171,7 +171,8 @@ RunOutcome runPipeline(const RunArgs& args) {
   // Refinement only where key-frame depth is an estimate: sensor depth is already better than stereo.
   settings.refinement.enabled = monocular && !args.no_refine;
   RunRecorder recorder;
-  KeyframeOutputs keyframe_outputs(out / "keyframes");
+  // The key-frames' maps are kept for the evaluation only where there is something to evaluate against.
+  KeyframeOutputs keyframe_outputs(out / "keyframes", 5000.0, monocular && dataset && dataset->hasDepth());
   publish::SinkList sinks;
   sinks.add(&recorder);
   sinks.add(&keyframe_outputs);
@@ -207,6 +208,11 @@ RunOutcome runPipeline(const RunArgs& args) {
     // Keep what was gathered: the files below are still written, and run.json says how the run ended.
     ended = std::string("error: ") + e.what();
     spdlog::error("{}", e.what());
+    try {
+      odometry.finish();  // the active key-frame's final depth still goes into keyframes/ and the model
+    } catch (const std::exception& e2) {
+      spdlog::warn("after the error, the last key-frame could not be finished: {}", e2.what());
+    }
   }
   std::signal(SIGINT, previous);
   progress.finish();
@@ -226,6 +232,7 @@ RunOutcome runPipeline(const RunArgs& args) {
   run["input"] = source->describe();
   run["ended"] = ended;
   run["depth_source"] = mode;
+  run["requested_depth_source"] = args.depth_source;
   if (monocular)
     run["depth_network"] = {{"name", network ? network->card().name : std::string("simulated")},
                             {"card", network ? network->card().card_path.string() : std::string()},
@@ -299,56 +306,64 @@ RunOutcome runPipeline(const RunArgs& args) {
               stages["keyframe"]["total_s"].get<double>(), stages["pyramid"]["total_s"].get<double>(),
               stages["preprocess"]["total_s"].get<double>());
 
-  if (dataset && dataset->hasGroundTruth() && recorder.trajectory.size() >= 3) {
-    const data::Trajectory gt = dataset->groundTruth();
-    nlohmann::json ev;
-    std::vector<eval::AteResult> results;
-    for (auto alignment : {eval::Alignment::None, eval::Alignment::SE3, eval::Alignment::Sim3}) {
-      eval::AteOptions o;
-      o.alignment = alignment;
-      try {
-        results.push_back(eval::computeAte(gt, recorder.trajectory, o, "ground truth", "trajectory.txt"));
-        ev["ate"][eval::toString(alignment)] = results.back().toJson(false);
-      } catch (const Error& e) {
-        spdlog::warn("ATE ({}): {}", eval::toString(alignment), e.what());
+  bool wrote_eval = false;
+  try {
+    if (dataset && dataset->hasGroundTruth() && recorder.trajectory.size() >= 3) {
+      const data::Trajectory gt = dataset->groundTruth();
+      nlohmann::json ev;
+      std::vector<eval::AteResult> results;
+      for (auto alignment : {eval::Alignment::None, eval::Alignment::SE3, eval::Alignment::Sim3}) {
+        eval::AteOptions o;
+        o.alignment = alignment;
+        try {
+          results.push_back(eval::computeAte(gt, recorder.trajectory, o, "ground truth", "trajectory.txt"));
+          ev["ate"][eval::toString(alignment)] = results.back().toJson(false);
+        } catch (const Error& e) {
+          spdlog::warn("ATE ({}): {}", eval::toString(alignment), e.what());
+        }
+      }
+      if (!results.empty()) {
+        std::printf("%s", eval::formatAteTable(results).c_str());
+        util::writeTextAtomic(out / "eval.json", ev.dump(2) + "\n");
+        wrote_eval = true;
+        run["ate_rmse_m"] = {};
+        for (const auto& r : results) {
+          run["ate_rmse_m"][eval::toString(r.alignment)] = r.error_m.rmse;
+          if (r.alignment == eval::Alignment::SE3) outcome.ate_se3_rmse_m = r.error_m.rmse;
+          if (r.alignment == eval::Alignment::Sim3) outcome.ate_sim3_rmse_m = r.error_m.rmse;
+        }
+        outcome.has_ate = true;
+        eval::writeTrajectoryPlotSvg(out / "trajectory.svg", results.size() > 1 ? results[1] : results[0], gt,
+                                     "cnnslam " + mode + " vs ground truth");
+      }
+      // Key-frame depth accuracy (monocular): a relative map is brought to metres by the trajectory's Sim(3)
+      // scale, one number for the whole run.
+      if (monocular && dataset->hasDepth()) {
+        double map_to_metric = 1.0;
+        if (network && !network->card().isMetric())
+          for (const auto& r : results)
+            if (r.alignment == eval::Alignment::Sim3) map_to_metric = r.transform.scale;
+        std::string table;
+        ev["keyframe_depth"] = keyframe_outputs.evaluate(*dataset, odometry.undistorter(), map_to_metric, &table);
+        std::printf("%s", table.c_str());
+        ev["global_model"] = model_outputs.evaluate(*dataset, odometry.undistorter(), map_to_metric);
+        if (!ev["global_model"].is_null())
+          std::printf("global model projected into the key-frames, within 10%% of ground truth: %.1f%% (run scale), "
+                      "%.1f%% (per key-frame median scale)\n",
+                      100 * ev["global_model"]["within_10_percent_share"].get<double>(),
+                      100 * ev["global_model"]["within_10_percent_share_keyframe_median_scale"].get<double>());
+        util::writeTextAtomic(out / "eval.json", ev.dump(2) + "\n");
       }
     }
-    if (!results.empty()) {
-      std::printf("%s", eval::formatAteTable(results).c_str());
-      util::writeTextAtomic(out / "eval.json", ev.dump(2) + "\n");
-      run["ate_rmse_m"] = {};
-      for (const auto& r : results) {
-        run["ate_rmse_m"][eval::toString(r.alignment)] = r.error_m.rmse;
-        if (r.alignment == eval::Alignment::SE3) outcome.ate_se3_rmse_m = r.error_m.rmse;
-        if (r.alignment == eval::Alignment::Sim3) outcome.ate_sim3_rmse_m = r.error_m.rmse;
-      }
-      outcome.has_ate = true;
-      eval::writeTrajectoryPlotSvg(out / "trajectory.svg", results.size() > 1 ? results[1] : results[0], gt,
-                                   "cnnslam " + mode + " vs ground truth");
-    }
-    // Key-frame depth accuracy (monocular): a relative map is brought to metres by the trajectory's Sim(3)
-    // scale, one number for the whole run.
-    if (monocular && dataset->hasDepth()) {
-      double map_to_metric = 1.0;
-      if (network && !network->card().isMetric())
-        for (const auto& r : results)
-          if (r.alignment == eval::Alignment::Sim3) map_to_metric = r.transform.scale;
-      std::string table;
-      ev["keyframe_depth"] = keyframe_outputs.evaluate(*dataset, odometry.undistorter(), map_to_metric, &table);
-      std::printf("%s", table.c_str());
-      ev["global_model"] = model_outputs.evaluate(*dataset, odometry.undistorter(), map_to_metric);
-      if (!ev["global_model"].is_null())
-        std::printf("global model projected into the key-frames, within 10%% of ground truth: %.1f%% (run scale), "
-                    "%.1f%% (per key-frame median scale)\n",
-                    100 * ev["global_model"]["within_10_percent_share"].get<double>(),
-                    100 * ev["global_model"]["within_10_percent_share_keyframe_median_scale"].get<double>());
-      util::writeTextAtomic(out / "eval.json", ev.dump(2) + "\n");
-    }
+  } catch (const std::exception& e) {
+    // The run's own outputs stand; run.json says what could not be evaluated.
+    spdlog::error("evaluation: {}", e.what());
+    run["evaluation_error"] = e.what();
   }
   util::writeTextAtomic(out / "run.json", run.dump(2) + "\n");
   std::printf("  wrote %s/{trajectory.txt, keyframes.txt, keyframes/, map.ply%s, run.json%s}\n", out.string().c_str(),
-              fs::exists(out / "map_semantic.ply") ? ", map_semantic.ply" : "",
-              fs::exists(out / "eval.json") ? ", eval.json, trajectory.svg" : "");
+              run.contains("global_model") && run["global_model"].contains("semantic") ? ", map_semantic.ply" : "",
+              wrote_eval ? ", eval.json, trajectory.svg" : "");
   if (ended != "completed" && ended != "interrupted") throw Error("run ended early: " + ended.substr(7));
   return outcome;
 }

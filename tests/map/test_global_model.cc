@@ -153,3 +153,31 @@ TEST(ModelPly, RoundTripsAndNamesATruncatedFile) {
     EXPECT_NE(std::string(e.what()).find("truncated"), std::string::npos);
   }
 }
+
+TEST(ModelPly, AHugeAnnouncedCountOrABadHeaderIsAnErrorNotAnAllocation) {
+  test::TempDir dir("cnnslam_ply");
+  const auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir / name, std::ios::binary) << text;
+    return dir / name;
+  };
+  const std::string props =
+      "property float x\nproperty float y\nproperty float z\nproperty float nx\nproperty float ny\n"
+      "property float nz\nproperty uchar red\nproperty uchar green\nproperty uchar blue\n"
+      "property float confidence\nproperty int class\n";
+  const auto huge = write("huge.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 1000000000000\n" + props +
+                                          "end_header\n");
+  const auto bad_count = write("count.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 12x\n" + props +
+                                               "end_header\n");
+  const auto no_end = write("noend.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 0\n" + props);
+  const auto not_ply = write("notply.ply", "hello\n");
+  for (const auto& [path, words] : std::vector<std::pair<std::filesystem::path, std::string>>{
+           {huge, "truncated"}, {bad_count, "vertex count"}, {no_end, "end_header"}, {not_ply, "not a PLY"}}) {
+    try {
+      map::readModelPly(path);
+      ADD_FAILURE() << path << " was accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << e.what();
+    }
+  }
+}

@@ -136,8 +136,11 @@ StereoResult epipolarStereo(const cv::Mat& kf_gray, const cv::Mat& prior_depth_m
             best_i = i;
           }
         if (best_i < 0) continue;
-        // The minimum must be bracketed: at an end of the segment the true match may lie outside it.
-        if (best_i == 0 || best_i == steps - 1) continue;
+        // The minimum must be bracketed: at an end of the segment, or next to a sample outside the image,
+        // the true match may lie beyond it.
+        if (best_i == 0 || best_i == steps - 1 || ssds[static_cast<size_t>(best_i - 1)] >= 1e29f ||
+            ssds[static_cast<size_t>(best_i + 1)] >= 1e29f)
+          continue;
         for (int i = 0; i < steps; ++i)
           if (std::abs(i - best_i) > 1) second = std::min(second, ssds[static_cast<size_t>(i)]);
         if (best / 5.0f > st.max_ssd_per_sample) continue;

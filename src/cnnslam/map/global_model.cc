@@ -80,7 +80,7 @@ bool GlobalModel::setKeyframePose(int id, const geometry::SE3& T_w_kf) {
 namespace {
 struct Accumulator {
   Eigen::Vector3d position = Eigen::Vector3d::Zero(), normal = Eigen::Vector3d::Zero(), colour = Eigen::Vector3d::Zero();
-  double weight = 0;
+  double weight = 0, normal_weight = 0;
   int observations = 0;
   int last_keyframe = -1;
   int first_label = -1;
@@ -115,10 +115,15 @@ std::vector<ModelPoint> GlobalModel::fuse(ModelStats* stats) const {
     for (std::size_t i = 0; i < c.samples.size(); ++i) {
       const Sample& s = c.samples[i];
       const Eigen::Vector3f p = R * s.p_kf + t;
-      const Eigen::Vector3i key((p.cast<double>() / voxel).array().floor().cast<int>());
+      const Eigen::Array3d cell = (p.cast<double>() / voxel).array().floor();
+      if (!cell.allFinite() || cell.abs().maxCoeff() > 2e9) continue;  // a diverged pose: not in the model
+      const Eigen::Vector3i key(cell.cast<int>().matrix());
       Accumulator& a = voxels[key];
       a.position += s.weight * p.cast<double>();
-      a.normal += s.weight * (R * s.n_kf).cast<double>();
+      if (s.n_kf.squaredNorm() > 0) {
+        a.normal += s.weight * (R * s.n_kf).cast<double>();
+        a.normal_weight += s.weight;
+      }
       a.colour += s.weight * Eigen::Vector3d(s.colour[0], s.colour[1], s.colour[2]);
       a.weight += s.weight;
       if (a.last_keyframe != id) {
@@ -141,8 +146,11 @@ std::vector<ModelPoint> GlobalModel::fuse(ModelStats* stats) const {
     if (!(a.weight > 0)) continue;
     ModelPoint m;
     m.position_w = (a.position / a.weight).cast<float>();
-    const Eigen::Vector3d n = a.normal / a.weight;
-    if (n.norm() > 0.3) m.normal_w = n.normalized().cast<float>();
+    // Normals that disagree (an edge, a thin object seen from both sides) average to a short vector: none.
+    if (a.normal_weight > 0) {
+      const Eigen::Vector3d n = a.normal / a.normal_weight;
+      if (n.norm() > 0.3) m.normal_w = n.normalized().cast<float>();
+    }
     const Eigen::Vector3d col = a.colour / a.weight;
     m.colour_bgr = cv::Vec3b(cv::saturate_cast<uchar>(col.x()), cv::saturate_cast<uchar>(col.y()),
                              cv::saturate_cast<uchar>(col.z()));

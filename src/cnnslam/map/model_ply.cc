@@ -1,5 +1,7 @@
 #include "cnnslam/map/model_ply.h"
 
+#include <bit>
+#include <charconv>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -34,6 +36,7 @@ T get(const char*& p) {
 void writeModelPly(const std::filesystem::path& path, const std::vector<ModelPoint>& points, PlyColour colour,
                    const std::vector<cv::Vec3b>& palette_bgr) {
   static_assert(sizeof(float) == 4 && sizeof(int) == 4);
+  static_assert(std::endian::native == std::endian::little, "the PLY is written in native byte order");
   std::string body;
   body.reserve(points.size() * kRecordBytes);
   for (const ModelPoint& m : points) {
@@ -65,11 +68,18 @@ std::vector<ModelPoint> readModelPly(const std::filesystem::path& path) {
   if (!in) throw Error(path, "cannot open");
   std::string line, header;
   std::size_t count = 0;
-  bool have_count = false;
+  bool have_count = false, have_end = false;
+  if (!std::getline(in, line) || line != "ply") throw Error(path, "not a PLY file");
   while (std::getline(in, line)) {
-    if (line == "end_header") break;
+    if (line == "end_header") {
+      have_end = true;
+      break;
+    }
     if (line.rfind("element vertex ", 0) == 0) {
-      count = std::stoul(line.substr(15));
+      const char* b = line.data() + 15;
+      const char* e = line.data() + line.size();
+      const auto [ptr, ec] = std::from_chars(b, e, count);
+      if (ec != std::errc() || ptr != e) throw Error(path, "bad vertex count '" + line.substr(15) + "'");
       have_count = true;
       continue;
     }
@@ -77,7 +87,13 @@ std::vector<ModelPoint> readModelPly(const std::filesystem::path& path) {
     if (line.rfind("format", 0) == 0 && line != "format binary_little_endian 1.0")
       throw Error(path, "not a binary little-endian PLY");
   }
+  if (!have_end) throw Error(path, "no end_header");
   if (!have_count || header != kProperties) throw Error(path, "not a cnnslam model PLY (other properties)");
+  // Check the announced size against the file before allocating for it.
+  const auto body_start = static_cast<std::uintmax_t>(in.tellg());
+  const std::uintmax_t size = std::filesystem::file_size(path);
+  if (size < body_start || count > (size - body_start) / kRecordBytes)
+    throw Error(path, "truncated: " + std::to_string(count) + " points announced");
   std::string body(count * kRecordBytes, '\0');
   in.read(body.data(), static_cast<std::streamsize>(body.size()));
   if (static_cast<std::size_t>(in.gcount()) != body.size())

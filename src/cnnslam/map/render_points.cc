@@ -30,7 +30,8 @@ cv::Mat renderPoints(const std::vector<ModelPoint>& points, const ViewSettings& 
   // The camera: on a sphere around the centre; "up" is the world's -y (cameras have y down).
   const double az = v.azimuth_deg * M_PI / 180, el = v.elevation_deg * M_PI / 180;
   const Eigen::Vector3d up(0, -1, 0);
-  const Eigen::Vector3d dir(std::cos(el) * std::sin(az), -std::sin(el), std::cos(el) * std::cos(az));  // eye -> centre
+  // eye -> centre; looking down from above means moving along +y (down) from an eye above (-y) the centre.
+  const Eigen::Vector3d dir(std::cos(el) * std::sin(az), std::sin(el), std::cos(el) * std::cos(az));
   const Eigen::Vector3d eye = centre - dir * radius * v.distance_factor;
   const Eigen::Vector3d z = dir.normalized();
   Eigen::Vector3d x = z.cross(up);
@@ -43,9 +44,10 @@ cv::Mat renderPoints(const std::vector<ModelPoint>& points, const ViewSettings& 
   for (const auto& p : points) {
     const Eigen::Vector3d d = p.position_w.cast<double>() - eye;
     const double cz = d.dot(z);
-    if (cz <= 1e-6) continue;
-    const int u = static_cast<int>(std::lround(f * d.dot(x) / cz + 0.5 * v.width));
-    const int w = static_cast<int>(std::lround(f * d.dot(y) / cz + 0.5 * v.height));
+    if (cz <= 1e-3 * radius) continue;  // behind or at the eye
+    const double uf = f * d.dot(x) / cz + 0.5 * v.width, wf = f * d.dot(y) / cz + 0.5 * v.height;
+    if (!(std::abs(uf) < 1e6 && std::abs(wf) < 1e6)) continue;
+    const int u = static_cast<int>(std::lround(uf)), w = static_cast<int>(std::lround(wf));
     for (int dy = -r; dy <= r; ++dy)
       for (int dx = -r; dx <= r; ++dx) {
         const int uu = u + dx, ww = w + dy;

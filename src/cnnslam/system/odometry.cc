@@ -63,16 +63,17 @@ bool Odometry::makeKeyframe(const data::Frame& frame, const cv::Mat& image_proc,
   current_ = std::make_unique<image::Pyramid>(settings_.width, settings_.height, settings_.pyramid_levels);
   if (settings_.async_keyframes && active_ && depth_source_.slow()) {
     // The network runs in the background; frames go on being tracked against the active key-frame.
-    pending_ = std::make_unique<PendingKeyframe>();
-    pending_->raw = frame;
-    pending_->raw.image_bgr = frame.image_bgr.clone();  // the caller may reuse its buffers
-    if (!frame.depth_m.empty()) pending_->raw.depth_m = frame.depth_m.clone();
-    pending_->image_proc = image_proc.clone();
-    pending_->T_w_c = T_w_c;
-    pending_->pyramid = std::move(pyramid);
-    const data::Frame* raw = &pending_->raw;
-    pending_->prediction =
+    auto pending = std::make_unique<PendingKeyframe>();
+    pending->raw = frame;
+    pending->raw.image_bgr = frame.image_bgr.clone();  // the caller may reuse its buffers
+    if (!frame.depth_m.empty()) pending->raw.depth_m = frame.depth_m.clone();
+    pending->image_proc = image_proc.clone();
+    pending->T_w_c = T_w_c;
+    pending->pyramid = std::move(pyramid);
+    const data::Frame* raw = &pending->raw;  // on the heap: stays put when the pointer moves
+    pending->prediction =
         std::async(std::launch::async, [this, raw] { return depth_source_.predict(*raw, undistorter_); });
+    pending_ = std::move(pending);  // only once the thread runs (std::async may throw)
     return false;
   }
   return completeKeyframe(frame, image_proc, T_w_c, std::move(pyramid), depth_source_.predict(frame, undistorter_));
@@ -279,8 +280,11 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
   const float rms_floor = 2.0f * settings_.tracker.image_noise_sigma;
   const float typical_before = std::max(typical_rms_, rms_floor);
   typical_rms_ = typical_rms_ == 0 ? result.residual_rms : 0.95f * typical_rms_ + 0.05f * result.residual_rms;
-  // Refinement first: this frame's pyramid is current_ until a key-frame is made of it.
-  if (settings_.refinement.enabled) {
+  // Refinement first: this frame's pyramid is current_ until a key-frame is made of it. Not from a frame
+  // whose residual has grown (its pose is suspect): its stereo would go into this key-frame and, by eq. 7-9,
+  // into the next.
+  if (settings_.refinement.enabled &&
+      !(typical_rms_ > 0 && result.residual_rms > settings_.keyframes.max_residual_growth * typical_before)) {
     t0 = Clock::now();
     refineKeyframe(result.T_cur_ref);
     report.refine_ms = ms_since(t0);

@@ -41,7 +41,8 @@ class KeyframeDepthSource {
     std::string error;    // why there is none
   };
   virtual ~KeyframeDepthSource() = default;
-  // Thread-safe with respect to complete() and everything else of the source: it reads only its arguments.
+  // May run on another thread than complete() and the rest of the source, and reads none of the source's
+  // state but its network; not reentrant: the odometry has at most one call in flight.
   virtual Prediction predict(const data::Frame& raw, const camera::Undistorter& to_processing) = 0;
   // Returns false when no usable depth results.
   virtual bool complete(const KeyframeDepthRequest& request, Prediction prediction, cv::Mat& depth_m,
