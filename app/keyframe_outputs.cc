@@ -55,6 +55,15 @@ void KeyframeOutputs::onKeyframe(const publish::KeyframeReport& r) {
   char stem[32];
   std::snprintf(stem, sizeof stem, "kf_%06d", r.id);
   const fs::path base = dir_ / stem;
+  if (!warned_clipping_) {
+    // 16-bit PNGs hold at most 65535 / factor map units; a relative map's units may go beyond.
+    const int clipped = cv::countNonZero(r.depth_m > 65535.0 / depth_factor_);
+    if (clipped > 0) {
+      spdlog::warn("key-frame {}: {} depths beyond {:.1f} map units are clipped in the 16-bit PNGs", r.id, clipped,
+                   65535.0 / depth_factor_);
+      warned_clipping_ = true;
+    }
+  }
   io::writeDepthPng(base.string() + "_depth.png", r.depth_m, depth_factor_);
   if (!r.depth_var_m2.empty()) {
     cv::Mat sigma;

@@ -40,6 +40,7 @@ class KeyframeOutputs : public publish::OutputSink {
   std::filesystem::path dir_;
   double depth_factor_;
   bool keep_;
+  bool warned_clipping_ = false;
   std::map<int, Maps> maps_;
 };
 

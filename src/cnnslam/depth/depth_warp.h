@@ -12,7 +12,9 @@ namespace cnnslam::depth {
 // depth_src (CV_32F metres, 0 = unknown) seen from camera `src` is re-projected into the camera at
 // T_dst_src (same intrinsics). var_src may be empty; then var_dst is left empty. The depth variance moves
 // with its pixel, propagated as eq. (7) of the paper: U~(v) = (D_kj(v) / D_ki(u)) U_kj(v) + sigma_p^2, with
-// k_j the source key-frame (its depth D_kj(v)) and D_ki(u) the same point's depth in the destination.
+// k_j the source key-frame (its depth D_kj(v)) and D_ki(u) the same point's depth in the destination. The
+// paper's D_ki is the new key-frame's own (CNN) depth; this uses the warped point's depth instead, as LSD-SLAM
+// does, so the variance moves with the geometry being propagated and not with the prediction it is fused with.
 void warpDepth(const cv::Mat& depth_src, const cv::Mat& var_src, const camera::PinholeCamera& camera,
                const geometry::SE3& T_dst_src, cv::Mat& depth_dst, cv::Mat& var_dst, double sigma_p2 = 0.0);
 
