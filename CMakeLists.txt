@@ -30,6 +30,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(TBB REQUIRED)
+find_package(Ceres 2 REQUIRED)
 find_package(Threads REQUIRED)
 
 # Each folder under src/cnnslam is one module (an object library); together they form the

@@ -9,6 +9,7 @@ cd "$(dirname "$0")/.."
 PACKAGES=(
   build-essential cmake ninja-build pkg-config git
   libeigen3-dev libopencv-dev libyaml-cpp-dev nlohmann-json3-dev libspdlog-dev libcli11-dev libtbb-dev
+  libceres-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   # test fixtures only (an independent numpy ATE); never a runtime dependency
   python3-numpy

@@ -13,6 +13,7 @@ add_subdirectory(depth)
 add_subdirectory(tracking)
 add_subdirectory(publish)
 add_subdirectory(map)
+add_subdirectory(optimize)
 add_subdirectory(system)
 
 get_property(modules GLOBAL PROPERTY CNNSLAM_MODULES)

@@ -1,0 +1,157 @@
+#include "cnnslam/optimize/pose_graph.h"
+
+#include <ceres/ceres.h>
+
+#include <Eigen/Geometry>
+
+#include "cnnslam/util/error.h"
+
+namespace cnnslam::optimize {
+namespace {
+
+// Residual of one edge: the measured S_ij against S_i^-1 S_j, whitened.
+//   s_ij = s_j / s_i, R_ij = R_i^T R_j, t_ij = R_i^T (t_j - t_i) / s_i
+//   r = [ (t_ij - t_m) / sigma_t ; 2 vec(q_m^-1 q_ij) / sigma_r ; (log s_ij - log s_m) / sigma_s ]
+struct EdgeCost {
+  explicit EdgeCost(const PoseGraphEdge& e)
+      : q_m(e.S_from_to.so3().quaternion()),
+        t_m(e.S_from_to.translation()),
+        log_s_m(std::log(e.S_from_to.scale())),
+        w_t(1.0 / e.sigma_translation),
+        w_r(1.0 / e.sigma_rotation),
+        w_s(1.0 / e.sigma_log_scale) {}
+
+  template <typename T>
+  bool operator()(const T* qi_, const T* ti_, const T* lsi, const T* qj_, const T* tj_, const T* lsj,
+                  T* r) const {
+    const Eigen::Map<const Eigen::Quaternion<T>> qi(qi_), qj(qj_);
+    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> ti(ti_), tj(tj_);
+    const Eigen::Quaternion<T> qi_inv = qi.conjugate();
+    const Eigen::Quaternion<T> q_ij = qi_inv * qj;
+    const Eigen::Matrix<T, 3, 1> t_ij = (qi_inv * (tj - ti)) * ceres::exp(-lsi[0]);
+    const Eigen::Quaternion<T> dq = q_m.template cast<T>().conjugate() * q_ij;
+    for (int k = 0; k < 3; ++k) r[k] = T(w_t) * (t_ij[k] - T(t_m[k]));
+    r[3] = T(2.0 * w_r) * dq.x();
+    r[4] = T(2.0 * w_r) * dq.y();
+    r[5] = T(2.0 * w_r) * dq.z();
+    // The quaternion's sign is arbitrary: keep the residual on the short way round.
+    if (dq.w() < T(0))
+      for (int k = 3; k < 6; ++k) r[k] = -r[k];
+    r[6] = T(w_s) * (lsj[0] - lsi[0] - T(log_s_m));
+    return true;
+  }
+
+  Eigen::Quaterniond q_m;
+  Eigen::Vector3d t_m;
+  double log_s_m, w_t, w_r, w_s;
+};
+
+}  // namespace
+
+void PoseGraph::addNode(int id, const geometry::Sim3& S_w_node, bool fixed) {
+  Node n;
+  const Eigen::Quaterniond q = S_w_node.so3().quaternion();
+  n.q_xyzw = Eigen::Vector4d(q.x(), q.y(), q.z(), q.w());
+  n.t = S_w_node.translation();
+  n.log_s = std::log(S_w_node.scale());
+  n.fixed = fixed;
+  nodes_[id] = n;
+}
+
+void PoseGraph::addEdge(const PoseGraphEdge& edge) {
+  if (!hasNode(edge.from) || !hasNode(edge.to))
+    throw Error("pose graph: edge " + std::to_string(edge.from) + " -> " + std::to_string(edge.to) +
+                " names a node that is not in the graph");
+  if (!(edge.sigma_translation > 0 && edge.sigma_rotation > 0 && edge.sigma_log_scale > 0))
+    throw Error("pose graph: edge " + std::to_string(edge.from) + " -> " + std::to_string(edge.to) +
+                " has a non-positive sigma");
+  edges_.push_back(edge);
+}
+
+double PoseGraph::solveOnce(const PoseGraphSettings& settings, const std::vector<bool>& active,
+                            PoseGraphResult& result) {
+  ceres::Problem problem;
+  for (std::size_t k = 0; k < edges_.size(); ++k) {
+    if (!active[k]) continue;
+    const PoseGraphEdge& e = edges_[k];
+    Node& a = nodes_.at(e.from);
+    Node& b = nodes_.at(e.to);
+    auto* cost = new ceres::AutoDiffCostFunction<EdgeCost, 7, 4, 3, 1, 4, 3, 1>(new EdgeCost(e));
+    problem.AddResidualBlock(cost, new ceres::HuberLoss(settings.huber_delta), a.q_xyzw.data(), a.t.data(),
+                             &a.log_s, b.q_xyzw.data(), b.t.data(), &b.log_s);
+  }
+  for (auto& [id, n] : nodes_) {
+    if (!problem.HasParameterBlock(n.q_xyzw.data())) continue;
+    problem.SetManifold(n.q_xyzw.data(), new ceres::EigenQuaternionManifold);
+    if (n.fixed) {
+      problem.SetParameterBlockConstant(n.q_xyzw.data());
+      problem.SetParameterBlockConstant(n.t.data());
+      problem.SetParameterBlockConstant(&n.log_s);
+    } else if (!settings.optimise_scale) {
+      problem.SetParameterBlockConstant(&n.log_s);
+    }
+  }
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  options.max_num_iterations = settings.max_iterations;
+  options.num_threads = 1;  // small problems; deterministic
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  result.usable = summary.IsSolutionUsable();
+  result.initial_cost = summary.initial_cost;
+  result.final_cost = summary.final_cost;
+  result.iterations += static_cast<int>(summary.iterations.size());
+  result.message = summary.BriefReport();
+  return summary.final_cost;
+}
+
+double PoseGraph::whitenedError(const PoseGraphEdge& e) const {
+  const Node& a = nodes_.at(e.from);
+  const Node& b = nodes_.at(e.to);
+  double r[7];
+  const EdgeCost cost(e);
+  cost(a.q_xyzw.data(), a.t.data(), &a.log_s, b.q_xyzw.data(), b.t.data(), &b.log_s, r);
+  return Eigen::Map<const Eigen::Matrix<double, 7, 1>>(r).norm();
+}
+
+PoseGraphResult PoseGraph::optimise(const PoseGraphSettings& settings) {
+  PoseGraphResult result;
+  if (edges_.empty()) {
+    result.usable = true;
+    result.message = "no edges";
+    return result;
+  }
+  const std::map<int, Node> initial = nodes_;
+  std::vector<bool> active(edges_.size(), true);
+  for (int round = 0;; ++round) {
+    solveOnce(settings, active, result);
+    if (!result.usable || round >= settings.max_rejections) break;
+    // The removable edge the solution agrees with least; if it is far off, it is wrong: leave it out and
+    // solve again from the start, so it has not bent anything.
+    int worst = -1;
+    double worst_error = settings.outlier_sigmas;
+    for (std::size_t k = 0; k < edges_.size(); ++k) {
+      if (!active[k] || !edges_[k].removable) continue;
+      const double err = whitenedError(edges_[k]);
+      if (err > worst_error) {
+        worst_error = err;
+        worst = static_cast<int>(k);
+      }
+    }
+    if (worst < 0) break;
+    active[static_cast<std::size_t>(worst)] = false;
+    ++result.rejected_edges;
+    nodes_ = initial;
+  }
+  return result;
+}
+
+geometry::Sim3 PoseGraph::pose(int id) const {
+  const auto it = nodes_.find(id);
+  if (it == nodes_.end()) throw Error("pose graph: no node " + std::to_string(id));
+  const Node& n = it->second;
+  const Eigen::Quaterniond q(n.q_xyzw[3], n.q_xyzw[0], n.q_xyzw[1], n.q_xyzw[2]);
+  return geometry::Sim3(geometry::SO3(q), n.t, std::exp(n.log_s));
+}
+
+}  // namespace cnnslam::optimize
