@@ -7,8 +7,6 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
-#include <cstdlib>
-#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "cnnslam/cnn/depth_predictor.h"
@@ -26,6 +24,7 @@
 #include "cnnslam/system/odometry.h"
 #include "cnnslam/util/atomic_file.h"
 #include "cnnslam/util/error.h"
+#include "cnnslam/util/process_memory.h"
 #include "keyframe_outputs.h"
 #include "model_outputs.h"
 #include "progress.h"
@@ -56,15 +55,6 @@ class RunRecorder : public publish::Recorder {
 };
 
 double median(const std::vector<double>& v) { return eval::percentile(v, 0.5); }
-
-// The process's peak resident memory (VmHWM), MiB; 0 where /proc is not there.
-double peakMemoryMib() {
-  std::ifstream in("/proc/self/status");
-  std::string line;
-  while (std::getline(in, line))
-    if (line.rfind("VmHWM:", 0) == 0) return std::atof(line.c_str() + 6) / 1024.0;
-  return 0.0;
-}
 }  // namespace
 
 RunOutcome runPipeline(const RunArgs& args) {
@@ -278,7 +268,7 @@ RunOutcome runPipeline(const RunArgs& args) {
                    {"fps", wall_s > 0 ? stats.frames / wall_s : 0.0},
                    {"tracking_ms_median", median(tracking_ms)},
                    {"stages", stages},
-                   {"peak_memory_mib", peakMemoryMib()}};
+                   {"peak_memory_mib", util::peakMemoryMib()}};
   run["tracking_quality"] = {{"usable_share_p10", eval::percentile(usable_share, 0.1)},
                              {"usable_share_median", median(usable_share)},
                              {"residual_rms_median", median(residual_rms)},
@@ -300,7 +290,7 @@ RunOutcome runPipeline(const RunArgs& args) {
   std::printf("  frames %d, key-frames %d, lost %d, recoveries %d\n", stats.frames, stats.keyframes,
               stats.lost_frames, stats.recoveries);
   std::printf("  %.1f fps overall (%.2f s); tracking median %.2f ms/frame; peak memory %.0f MiB\n",
-              wall_s > 0 ? stats.frames / wall_s : 0.0, wall_s, median(tracking_ms), peakMemoryMib());
+              wall_s > 0 ? stats.frames / wall_s : 0.0, wall_s, median(tracking_ms), util::peakMemoryMib());
   std::printf("  time per stage (s): align %.2f, refine %.2f, key-frames %.2f, pyramid %.2f, preprocess %.2f\n",
               stages["align"]["total_s"].get<double>(), stages["refine"]["total_s"].get<double>(),
               stages["keyframe"]["total_s"].get<double>(), stages["pyramid"]["total_s"].get<double>(),

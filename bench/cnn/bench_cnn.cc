@@ -11,7 +11,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
 #include <map>
 #include <memory>
 #include <string>
@@ -24,20 +23,12 @@
 #include "cnnslam/eval/depth_metrics.h"
 #include "cnnslam/io/frame_source.h"
 #include "cnnslam/util/error.h"
+#include "cnnslam/util/process_memory.h"
 
 namespace fs = std::filesystem;
 using namespace cnnslam;
 
 namespace {
-
-double peakRssMb() {
-  std::ifstream in("/proc/self/status");
-  std::string line;
-  while (std::getline(in, line))
-    if (line.rfind("VmHWM:", 0) == 0) return std::atof(line.c_str() + 6) / 1024.0;
-  return 0;
-}
-void resetPeakRss() { std::ofstream("/proc/self/clear_refs") << "5"; }
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -69,7 +60,7 @@ int main(int argc, char** argv) {
     std::printf("| network | input | forward ms (median) | min ms | peak RSS MB |\n|---|---|---|---|---|\n");
     for (const char* card_file : {"pydnet-matterport.yaml", "espnetv2-pascal-s2.yaml", "espnetv2-pascal-s1.yaml",
                                   "espnet-cityscapes.yaml"}) {
-      resetPeakRss();
+      util::resetPeakMemory();
       const cnn::ModelCard card = cnn::loadModelCard(models / card_file);
       std::unique_ptr<cnn::OnnxDepthPredictor> depth;
       std::unique_ptr<cnn::OnnxSegmenter> seg;
@@ -84,7 +75,7 @@ int main(int argc, char** argv) {
         if (k > 0) ms.push_back(t);
       }
       std::printf("| %s | %dx%d | %.0f | %.0f | %.0f |\n", card.name.c_str(), card.input_width, card.input_height,
-                  median(ms), *std::min_element(ms.begin(), ms.end()), peakRssMb());
+                  median(ms), *std::min_element(ms.begin(), ms.end()), util::peakMemoryMib());
       std::fflush(stdout);
     }
     std::printf("\n(time includes resizing to the input and back, softmax for the segmenters)\n\n");
