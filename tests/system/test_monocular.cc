@@ -21,6 +21,27 @@ using namespace cnnslam;
 
 namespace {
 
+// A rendered sequence at the processing resolution.
+synth::SynthOptions rendered(synth::MotionKind motion, uint64_t seed, int frames, int supersample) {
+  synth::SynthOptions o;
+  o.seed = seed;
+  o.num_frames = frames;
+  o.width = 320;
+  o.height = 240;
+  o.supersample = supersample;
+  o.motion = motion;
+  return o;
+}
+
+// ATE without alignment (the odometry starts at the first ground-truth pose; the simulated network is metric).
+double unalignedAte(const std::vector<data::Frame>& seq, const data::Trajectory& estimate) {
+  data::Trajectory gt;
+  for (const auto& f : seq) gt.push_back({f.timestamp_s, *f.T_w_c_gt});
+  eval::AteOptions ao;
+  ao.alignment = eval::Alignment::None;
+  return eval::computeAte(gt, estimate, ao).error_m.rmse;
+}
+
 // Keeps the three stages of every key-frame.
 struct Stages : publish::Recorder {
   struct Maps {
@@ -62,13 +83,7 @@ double edgeAbsRel(const cv::Mat& est, const cv::Mat& gt, const cv::Mat& edges) {
 }
 
 Ladder runLadder(synth::MotionKind motion, uint64_t seed, bool refine, bool propagate = true, int frames = 120) {
-  synth::SynthOptions o;
-  o.seed = seed;
-  o.num_frames = frames;
-  o.width = 320;
-  o.height = 240;
-  o.supersample = 2;
-  o.motion = motion;
+  const synth::SynthOptions o = rendered(motion, seed, frames, 2);
   const auto seq = synth::renderFrames(o);
   cnn::SimulatedDepthSettings ns = cnn::SimulatedDepthSettings::realistic();
   ns.seed = seed;
@@ -88,11 +103,7 @@ Ladder runLadder(synth::MotionKind motion, uint64_t seed, bool refine, bool prop
   l.keyframes = odo.stats().keyframes;
   l.lost = odo.stats().lost_frames;
   l.refined_pixels = odo.stats().refined_pixels;
-  data::Trajectory gt;
-  for (const auto& f : seq) gt.push_back({f.timestamp_s, *f.T_w_c_gt});
-  eval::AteOptions ao;
-  ao.alignment = eval::Alignment::None;
-  l.ate_m = eval::computeAte(gt, stages.trajectory, ao).error_m.rmse;
+  l.ate_m = unalignedAte(seq, stages.trajectory);
   int n = 0;
   for (const auto& [id, m] : stages.maps) {
     if (m.network.empty() || m.final.empty()) continue;
@@ -177,12 +188,7 @@ class SlowSource : public system::KeyframeDepthSource {
 // The paper's threads: key-frame depth predicted in the background while frames are tracked against the
 // previous key-frame. Every key-frame started is completed and reported, and the tracking stays metric.
 TEST(Monocular, KeyframeDepthInTheBackground) {
-  synth::SynthOptions o;
-  o.seed = 3;
-  o.num_frames = 90;
-  o.width = 320;
-  o.height = 240;
-  o.supersample = 1;
+  const synth::SynthOptions o = rendered(synth::MotionKind::Handheld, 3, 90, 1);
   const auto seq = synth::renderFrames(o);
   cnn::SimulatedDepthNetwork network(cnn::SimulatedDepthSettings::realistic());
   system::CnnDepthSource inner(network);
@@ -204,21 +210,12 @@ TEST(Monocular, KeyframeDepthInTheBackground) {
   EXPECT_EQ(stats.keyframes + stats.keyframe_depth_failures, slow.predictions.load())
       << "every prediction started becomes a key-frame (or a counted failure)";
   for (const auto& [id, m] : stages.maps) EXPECT_FALSE(m.final.empty()) << "key-frame " << id << " never finished";
-  data::Trajectory gt;
-  for (const auto& f : seq) gt.push_back({f.timestamp_s, *f.T_w_c_gt});
-  eval::AteOptions ao;
-  ao.alignment = eval::Alignment::None;
-  EXPECT_LT(eval::computeAte(gt, stages.trajectory, ao).error_m.rmse, 0.05);
+  EXPECT_LT(unalignedAte(seq, stages.trajectory), 0.05);
 }
 
 // Destroying the odometry while a prediction runs must wait for it, not crash.
 TEST(Monocular, DestroyedWithAPredictionRunning) {
-  synth::SynthOptions o;
-  o.seed = 3;
-  o.num_frames = 40;
-  o.width = 320;
-  o.height = 240;
-  o.supersample = 1;
+  const synth::SynthOptions o = rendered(synth::MotionKind::Handheld, 3, 40, 1);
   const auto seq = synth::renderFrames(o);
   cnn::SimulatedDepthNetwork network(cnn::SimulatedDepthSettings::realistic());
   system::CnnDepthSource inner(network);
