@@ -74,15 +74,14 @@ void KeyframeOutputs::onKeyframe(const publish::KeyframeReport& r) {
   if (!r.network_depth_m.empty()) io::writeDepthPng(base.string() + "_network.png", r.network_depth_m, depth_factor_);
 }
 
-nlohmann::json KeyframeOutputs::evaluate(const io::Dataset& dataset, const camera::Undistorter& to_processing,
-                                         double map_to_metric, std::string* table) const {
-  if (!dataset.hasDepth() || maps_.empty()) return {};
+nlohmann::json KeyframeOutputs::evaluate(const std::map<int, cv::Mat>& gt_depth_by_frame, double map_to_metric,
+                                         std::string* table) const {
+  if (gt_depth_by_frame.empty() || maps_.empty()) return {};
   eval::DepthMetricsAccumulator acc[2][2];  // [network, final][run scale, per-key-frame median scale]
   for (const auto& [id, m] : maps_) {
-    const data::Frame frame = dataset.frame(static_cast<size_t>(m.frame_index));
-    if (frame.depth_m.empty()) continue;
-    cv::Mat gt;
-    to_processing.apply(frame.depth_m, gt, cv::INTER_NEAREST);
+    const auto found = gt_depth_by_frame.find(m.frame_index);
+    if (found == gt_depth_by_frame.end()) continue;
+    const cv::Mat& gt = found->second;
     const cv::Mat* est[2] = {&m.network_depth, &m.final_depth};
     for (int e = 0; e < 2; ++e) {
       if (est[e]->empty()) continue;

@@ -7,8 +7,6 @@
 #include <map>
 #include <nlohmann/json.hpp>
 
-#include "cnnslam/camera/undistorter.h"
-#include "cnnslam/io/frame_source.h"
 #include "cnnslam/publish/output_sink.h"
 
 namespace cnnslam::app {
@@ -24,12 +22,12 @@ class KeyframeOutputs : public publish::OutputSink {
 
   int kept() const { return static_cast<int>(maps_.size()); }
 
-  // Accuracy of every key-frame's network and final depth against the dataset's depth at the key-frame,
-  // brought to the processing camera. Map depths are scaled to metres two ways: by `map_to_metric`
-  // (the Sim(3) scale of the trajectory fit, 1 for a metric map; honest: one scale for the whole run)
-  // and by each key-frame's median ratio to the ground truth (the best case, as for relative networks).
-  // Returns an empty object when the dataset has no depth.
-  nlohmann::json evaluate(const io::Dataset& dataset, const camera::Undistorter& to_processing, double map_to_metric,
+  // Accuracy of every key-frame's network and final depth against the dataset's depth at the key-frame
+  // (`gt_depth_by_frame`: frame index -> depth at the processing camera; key-frames without one are skipped).
+  // Map depths are scaled to metres two ways: by `map_to_metric` (the Sim(3) scale of the trajectory fit, 1 for
+  // a metric map; honest: one scale for the whole run) and by each key-frame's median ratio to the ground truth
+  // (the best case, as for relative networks). Returns an empty object when there is nothing to compare.
+  nlohmann::json evaluate(const std::map<int, cv::Mat>& gt_depth_by_frame, double map_to_metric,
                           std::string* table = nullptr) const;
 
  private:

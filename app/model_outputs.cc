@@ -66,17 +66,15 @@ nlohmann::json ModelOutputs::write(const fs::path& dir) {
   return j;
 }
 
-nlohmann::json ModelOutputs::evaluate(const io::Dataset& dataset, const camera::Undistorter& to_processing,
-                                      double map_to_metric) const {
-  if (!dataset.hasDepth() || points_.empty()) return {};
+nlohmann::json ModelOutputs::evaluate(const std::map<int, cv::Mat>& gt_depth_by_frame, double map_to_metric) const {
+  if (gt_depth_by_frame.empty() || points_.empty()) return {};
   std::size_t compared = 0, correct = 0, correct_median = 0;
   std::vector<float> z_est, z_gt;
   cv::Mat zbuf(camera_.height(), camera_.width(), CV_32F);
   for (const auto& [id, kf] : keyframes_) {
-    const data::Frame frame = dataset.frame(static_cast<size_t>(kf.first));
-    if (frame.depth_m.empty()) continue;
-    cv::Mat gt;
-    to_processing.apply(frame.depth_m, gt, cv::INTER_NEAREST);
+    const auto found = gt_depth_by_frame.find(kf.first);
+    if (found == gt_depth_by_frame.end()) continue;
+    const cv::Mat& gt = found->second;
     zbuf.setTo(0.0f);
     const geometry::SE3 T_c_w = kf.second.inverse();
     for (const auto& m : points_) {

@@ -8,9 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cnnslam/camera/pinhole_camera.h"
-#include "cnnslam/camera/undistorter.h"
 #include "cnnslam/cnn/segmenter.h"
-#include "cnnslam/io/frame_source.h"
 #include "cnnslam/map/global_model.h"
 #include "cnnslam/publish/output_sink.h"
 
@@ -26,9 +24,9 @@ class ModelOutputs : public publish::OutputSink {
   // for run.json; prints one line.
   nlohmann::json write(const std::filesystem::path& dir);
   // Share of model points within 10% of the dataset's depth when projected into each key-frame (nearest
-  // point per pixel), the map brought to metres by `map_to_metric`. Empty without depth.
-  nlohmann::json evaluate(const io::Dataset& dataset, const camera::Undistorter& to_processing,
-                          double map_to_metric) const;
+  // point per pixel; `gt_depth_by_frame`: frame index -> depth at the processing camera), the map brought to
+  // metres by `map_to_metric` and by each key-frame's median ratio. Empty when there is nothing to compare.
+  nlohmann::json evaluate(const std::map<int, cv::Mat>& gt_depth_by_frame, double map_to_metric) const;
 
  private:
   camera::PinholeCamera camera_;

@@ -6,8 +6,10 @@
 #include <atomic>
 #include <chrono>
 #include <csignal>
+#include <map>
 #include <cstdio>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "cnnslam/cnn/depth_predictor.h"
 #include "cnnslam/cnn/segmenter.h"
@@ -333,10 +335,17 @@ RunOutcome runPipeline(const RunArgs& args) {
         if (network && !network->card().isMetric())
           for (const auto& r : results)
             if (r.alignment == eval::Alignment::Sim3) map_to_metric = r.transform.scale;
+        // The dataset's depth at every key-frame, read once for both evaluations.
+        std::map<int, cv::Mat> gt_depth;
+        for (const int index : recorder.keyframe_frames) {
+          const data::Frame frame = dataset->frame(static_cast<size_t>(index));
+          if (!frame.depth_m.empty())
+            odometry.undistorter().apply(frame.depth_m, gt_depth[index], cv::INTER_NEAREST);
+        }
         std::string table;
-        ev["keyframe_depth"] = keyframe_outputs.evaluate(*dataset, odometry.undistorter(), map_to_metric, &table);
+        ev["keyframe_depth"] = keyframe_outputs.evaluate(gt_depth, map_to_metric, &table);
         std::printf("%s", table.c_str());
-        ev["global_model"] = model_outputs.evaluate(*dataset, odometry.undistorter(), map_to_metric);
+        ev["global_model"] = model_outputs.evaluate(gt_depth, map_to_metric);
         if (!ev["global_model"].is_null())
           std::printf("global model projected into the key-frames, within 10%% of ground truth: %.1f%% (run scale), "
                       "%.1f%% (per key-frame median scale)\n",
