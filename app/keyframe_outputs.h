@@ -20,7 +20,6 @@ class KeyframeOutputs : public publish::OutputSink {
   explicit KeyframeOutputs(std::filesystem::path dir, double depth_factor = 5000.0, bool keep_for_evaluation = true);
   void onKeyframe(const publish::KeyframeReport& report) override;
 
-  int kept() const { return static_cast<int>(maps_.size()); }
 
   // Accuracy of every key-frame's network and final depth against the dataset's depth at the key-frame
   // (`gt_depth_by_frame`: frame index -> depth at the processing camera; key-frames without one are skipped).

@@ -49,9 +49,6 @@ class KeyframeDepthSource {
                         cv::Mat& depth_var_m2) = 0;
   // Whether predict() is slow enough to be worth running in the background.
   virtual bool slow() const { return false; }
-  bool depthFor(const KeyframeDepthRequest& request, cv::Mat& depth_m, cv::Mat& depth_var_m2) {
-    return complete(request, predict(request.raw, request.to_processing), depth_m, depth_var_m2);
-  }
   virtual std::string name() const = 0;
   // The network's own depth for the last key-frame (at the map's scale, before fusion); empty if none.
   virtual cv::Mat networkDepth() const { return {}; }
