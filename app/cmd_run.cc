@@ -29,6 +29,9 @@ void registerRun(CLI::App& root) {
                 "Ablation: do not fuse a new key-frame's depth with the previous key-frame's (eq. 7-9)");
   cmd->add_flag("--no-uncertainty", args->no_uncertainty,
                 "Ablation: a constant prior uncertainty instead of the consistency one (eq. 6)");
+  cmd->add_flag("--no-graph", args->no_graph,
+                "No pose graph: the trajectory is the odometry's (key-frames chained as they were tracked)");
+  cmd->add_flag("--no-loops", args->no_loops, "Pose graph without loop closure (view-overlap edges only)");
   cmd->add_option("--semantic", args->semantic_model,
                   "Semantic label fusion with this segmentation card (e.g. models/espnetv2-pascal-s2.yaml)");
   cmd->add_option("--max-frames", args->max_frames, "Stop after this many frames (< 0: all)");

@@ -86,7 +86,9 @@ nlohmann::json KeyframeOutputs::evaluate(const std::map<int, cv::Mat>& gt_depth_
     for (int e = 0; e < 2; ++e) {
       if (est[e]->empty()) continue;
       eval::DepthMetricsOptions o;
-      acc[e][0].add(eval::computeDepthMetrics(*est[e] * map_to_metric, gt, o));
+      const auto scale = keyframe_scales_.find(id);
+      const double to_metric = map_to_metric * (scale != keyframe_scales_.end() ? scale->second : 1.0);
+      acc[e][0].add(eval::computeDepthMetrics(*est[e] * to_metric, gt, o));
       o.median_scale = true;
       acc[e][1].add(eval::computeDepthMetrics(*est[e], gt, o));
     }

@@ -5,6 +5,7 @@
 // final one, side by side.
 #include <filesystem>
 #include <map>
+#include <utility>
 #include <nlohmann/json.hpp>
 
 #include "cnnslam/publish/output_sink.h"
@@ -26,6 +27,8 @@ class KeyframeOutputs : public publish::OutputSink {
   // Map depths are scaled to metres two ways: by `map_to_metric` (the Sim(3) scale of the trajectory fit, 1 for
   // a metric map; honest: one scale for the whole run) and by each key-frame's median ratio to the ground truth
   // (the best case, as for relative networks). Returns an empty object when there is nothing to compare.
+  // The pose graph's scale of each key-frame (its depth in world units is scale x its map), for evaluate().
+  void setKeyframeScales(std::map<int, double> scales) { keyframe_scales_ = std::move(scales); }
   nlohmann::json evaluate(const std::map<int, cv::Mat>& gt_depth_by_frame, double map_to_metric,
                           std::string* table = nullptr) const;
 
@@ -39,6 +42,7 @@ class KeyframeOutputs : public publish::OutputSink {
   bool keep_;
   bool warned_clipping_ = false;
   std::map<int, Maps> maps_;
+  std::map<int, double> keyframe_scales_;
 };
 
 }  // namespace cnnslam::app

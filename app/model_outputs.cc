@@ -33,6 +33,14 @@ void ModelOutputs::onKeyframe(const publish::KeyframeReport& r) {
   keyframes_[r.id] = {r.frame_index, r.T_w_kf};
 }
 
+void ModelOutputs::setKeyframePoses(const std::map<int, geometry::Sim3>& S_w_kf) {
+  for (const auto& [id, S] : S_w_kf) {
+    if (!model_.setKeyframePose(id, S)) continue;
+    // The evaluation projects world points into the key-frame: its rigid pose (depths in world units).
+    keyframes_[id].second = S.toSE3();
+  }
+}
+
 nlohmann::json ModelOutputs::write(const fs::path& dir) {
   map::ModelStats stats;
   points_ = model_.fuse(&stats);

@@ -9,6 +9,7 @@
 
 #include "cnnslam/camera/pinhole_camera.h"
 #include "cnnslam/cnn/segmenter.h"
+#include "cnnslam/geometry/sim3.h"
 #include "cnnslam/map/global_model.h"
 #include "cnnslam/publish/output_sink.h"
 
@@ -19,6 +20,8 @@ class ModelOutputs : public publish::OutputSink {
   // `segmenter` may be null (no semantics).
   ModelOutputs(camera::PinholeCamera processing_camera, cnn::Segmenter* segmenter);
   void onKeyframe(const publish::KeyframeReport& report) override;
+  // Re-places key-frames after the pose graph (before write()); unknown ids are ignored.
+  void setKeyframePoses(const std::map<int, geometry::Sim3>& S_w_kf);
 
   // Fuses the model and writes DIR/map.ply (and DIR/map_semantic.ply with semantics). Returns the summary
   // for run.json; prints one line.

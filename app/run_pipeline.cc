@@ -23,6 +23,7 @@
 #include "cnnslam/io/video_source.h"
 #include "cnnslam/publish/recorder.h"
 #include "cnnslam/system/cnn_depth_source.h"
+#include "cnnslam/system/keyframe_graph.h"
 #include "cnnslam/system/odometry.h"
 #include "cnnslam/util/atomic_file.h"
 #include "cnnslam/util/error.h"
@@ -171,6 +172,16 @@ RunOutcome runPipeline(const RunArgs& args) {
   system::Odometry odometry(source->camera(), settings, *depth_source, sinks);
   ModelOutputs model_outputs(odometry.processingCamera(), segmenter.get());
   sinks.add(&model_outputs);
+  std::unique_ptr<system::KeyframeGraph> graph;
+  if (!args.no_graph) {
+    system::KeyframeGraphSettings graph_settings;
+    // A relative network's map can drift in scale; metric depth (a metric network, the sensor) cannot.
+    graph_settings.optimise_scale = monocular && !(network && network->card().isMetric());
+    graph_settings.loop_closure = !args.no_loops;
+    graph = std::make_unique<system::KeyframeGraph>(odometry.processingCamera(), settings.pyramid_levels,
+                                                    settings.tracker, settings.selection, graph_settings);
+    sinks.add(graph.get());
+  }
   if (args.anchor_to_gt) {
     if (!dataset || !dataset->hasGroundTruth())
       throw Error(source->describe() + ": --anchor-to-gt needs a dataset with ground truth");
@@ -210,9 +221,48 @@ RunOutcome runPipeline(const RunArgs& args) {
   progress.finish();
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
+  // The pose graph's trajectory: every frame re-placed with its key-frame's optimised pose. If the graph
+  // failed, the odometry's trajectory stands, and run.json says so.
+  data::Trajectory trajectory = recorder.trajectory, keyframe_poses = recorder.keyframes;
+  nlohmann::json graph_json;
+  if (graph) {
+    try {
+      graph->finish();
+      trajectory = graph->trajectory();
+      keyframe_poses = graph->keyframeTrajectory();
+      const std::map<int, geometry::Sim3> poses = graph->keyframePoses();
+      model_outputs.setKeyframePoses(poses);
+      std::map<int, double> scales;
+      for (const auto& [id, S] : poses) scales[id] = S.scale();
+      keyframe_outputs.setKeyframeScales(scales);
+      const system::KeyframeGraphStats gs = graph->stats();
+      graph_json = {{"keyframes", gs.keyframes},
+                    {"tracking_edges", gs.tracking_edges},
+                    {"view_edges", gs.view_edges},
+                    {"loop_edges", gs.loop_edges},
+                    {"view_alignments_tried", gs.view_attempts},
+                    {"loop_candidates", gs.loop_candidates},
+                    {"alignments_rejected", gs.rejected_alignments},
+                    {"edges_rejected_by_optimiser", gs.rejected_edges},
+                    {"optimisations", gs.optimisations},
+                    {"worker_s", gs.work_s},
+                    {"optimise_s", gs.optimise_s},
+                    {"loops", gs.loops},
+                    {"scale_optimised", monocular && !(network && network->card().isMetric())}};
+      spdlog::info("pose graph: {} key-frames, {} view edges, {} loop edges ({} rejected by the optimiser)",
+                   gs.keyframes, gs.view_edges, gs.loop_edges, gs.rejected_edges);
+    } catch (const std::exception& e) {
+      spdlog::error("{}; the trajectory is the odometry's", e.what());
+      graph_json = {{"error", e.what()}};
+    }
+  }
   const auto& stats = odometry.stats();
-  io::writeTrajectoryTum(out / "trajectory.txt", recorder.trajectory, "cnnslam trajectory, every frame");
-  io::writeTrajectoryTum(out / "keyframes.txt", recorder.keyframes, "cnnslam key-frame poses");
+  io::writeTrajectoryTum(out / "trajectory.txt", trajectory,
+                         graph ? "cnnslam trajectory, every frame, after the pose graph" : "cnnslam trajectory, every frame");
+  if (graph)
+    io::writeTrajectoryTum(out / "trajectory_odometry.txt", recorder.trajectory,
+                           "cnnslam odometry trajectory, every frame, before the pose graph");
+  io::writeTrajectoryTum(out / "keyframes.txt", keyframe_poses, "cnnslam key-frame poses");
 
   nlohmann::json run;
   try {
@@ -236,6 +286,7 @@ RunOutcome runPipeline(const RunArgs& args) {
                           {"files", "kf_NNNNNN_{depth,sigma,network}.png: 16-bit, value / 5000 = depth (or its "
                                     "standard deviation) in map units, metres when metric; _depth_color.png"}};
   run["anchored_to_ground_truth"] = args.anchor_to_gt;
+  run["pose_graph"] = graph ? graph_json : nlohmann::json{{"enabled", false}};
   run["keyframe_depth_in_background"] = async;
   run["processing"] = {{"width", args.width}, {"height", args.height}, {"levels", args.levels}};
   run["counts"] = {{"frames", stats.frames},         {"keyframes", stats.keyframes},
@@ -300,7 +351,7 @@ RunOutcome runPipeline(const RunArgs& args) {
 
   bool wrote_eval = false;
   try {
-    if (dataset && dataset->hasGroundTruth() && recorder.trajectory.size() >= 3) {
+    if (dataset && dataset->hasGroundTruth() && trajectory.size() >= 3) {
       const data::Trajectory gt = dataset->groundTruth();
       nlohmann::json ev;
       std::vector<eval::AteResult> results;
@@ -308,14 +359,24 @@ RunOutcome runPipeline(const RunArgs& args) {
         eval::AteOptions o;
         o.alignment = alignment;
         try {
-          results.push_back(eval::computeAte(gt, recorder.trajectory, o, "ground truth", "trajectory.txt"));
+          results.push_back(eval::computeAte(gt, trajectory, o, "ground truth", "trajectory.txt"));
           ev["ate"][eval::toString(alignment)] = results.back().toJson(false);
+          if (graph) {
+            // What the pose graph bought: the odometry alone, measured the same way.
+            const eval::AteResult odo =
+                eval::computeAte(gt, recorder.trajectory, o, "ground truth", "trajectory_odometry.txt");
+            ev["ate_odometry"][eval::toString(alignment)] = odo.toJson(false);
+            run["ate_rmse_m_odometry"][eval::toString(alignment)] = odo.error_m.rmse;
+          }
         } catch (const Error& e) {
           spdlog::warn("ATE ({}): {}", eval::toString(alignment), e.what());
         }
       }
       if (!results.empty()) {
         std::printf("%s", eval::formatAteTable(results).c_str());
+        if (graph && run.contains("ate_rmse_m_odometry") && run["ate_rmse_m_odometry"].contains("sim3"))
+          std::printf("odometry alone (before the pose graph): ATE Sim(3) %.3f m\n",
+                      run["ate_rmse_m_odometry"]["sim3"].get<double>());
         util::writeTextAtomic(out / "eval.json", ev.dump(2) + "\n");
         wrote_eval = true;
         run["ate_rmse_m"] = {};

@@ -20,6 +20,8 @@ struct RunArgs {
   bool no_refine = false;       // no frame-wise stereo refinement (eq. 10-11)
   bool no_propagation = false;  // no fusion with the previous key-frame's depth (eq. 7-9)
   bool no_uncertainty = false;  // a constant prior instead of eq. 6's consistency uncertainty
+  // Pose graph over the key-frames (view-overlap edges; loop closure unless no_loops); off: the odometry alone.
+  bool no_graph = false, no_loops = false;
   // Semantic label fusion (paper Sec. 3.5): a segmentation network on each key-frame; "" = none.
   std::string semantic_model;
   int camera = -1, max_frames = -1, width = 320, height = 240, levels = 4;

@@ -14,6 +14,7 @@ add_subdirectory(tracking)
 add_subdirectory(publish)
 add_subdirectory(map)
 add_subdirectory(optimize)
+add_subdirectory(loop)
 add_subdirectory(system)
 
 get_property(modules GLOBAL PROPERTY CNNSLAM_MODULES)

@@ -76,8 +76,8 @@ TEST(GlobalModel, ReplacingAKeyframeMovesItsPoints) {
   model.setKeyframe(7, *r.frames[0].T_w_c_gt, r.frames[0].depth_m, var, r.frames[0].image_bgr, r.camera);
   const auto before = model.fuse();
   const geometry::SE3 shift(geometry::SO3(), Eigen::Vector3d(0.5, 0, 0));
-  EXPECT_TRUE(model.setKeyframePose(7, shift * *r.frames[0].T_w_c_gt));
-  EXPECT_FALSE(model.setKeyframePose(8, shift));
+  EXPECT_TRUE(model.setKeyframePose(7, geometry::Sim3::fromSE3(shift * *r.frames[0].T_w_c_gt)));
+  EXPECT_FALSE(model.setKeyframePose(8, geometry::Sim3::fromSE3(shift)));
   const auto after = model.fuse();
   ASSERT_GT(before.size(), 100u);
   Eigen::Vector3d mean_before = Eigen::Vector3d::Zero(), mean_after = Eigen::Vector3d::Zero();
@@ -87,6 +87,17 @@ TEST(GlobalModel, ReplacingAKeyframeMovesItsPoints) {
   mean_after /= static_cast<double>(after.size());
   EXPECT_NEAR((mean_after - mean_before).x(), 0.5, 0.01);
   EXPECT_NEAR((mean_after - mean_before).y(), 0.0, 0.01);
+
+  // A scale correction moves the points along their rays from the key-frame's centre.
+  const geometry::SE3& T_w_kf = *r.frames[0].T_w_c_gt;
+  EXPECT_TRUE(model.setKeyframePose(7, geometry::Sim3::fromSE3(T_w_kf, 2.0)));
+  const auto scaled = model.fuse();
+  ASSERT_GT(scaled.size(), 100u);
+  Eigen::Vector3d mean_scaled = Eigen::Vector3d::Zero();
+  for (const auto& m : scaled) mean_scaled += m.position_w.cast<double>();
+  mean_scaled /= static_cast<double>(scaled.size());
+  const Eigen::Vector3d c = T_w_kf.translation();
+  EXPECT_NEAR((mean_scaled - c).norm(), 2.0 * (mean_before - c).norm(), 0.05 * (mean_before - c).norm());
 }
 
 TEST(GlobalModel, LabelsAreVotedAcrossKeyframes) {

@@ -22,7 +22,7 @@ void GlobalModel::setKeyframe(int id, const geometry::SE3& T_w_kf, const cv::Mat
     for (const auto& p : class_probabilities) CV_Assert(p.type() == CV_32FC1 && p.size() == depth.size());
   }
   Contribution c;
-  c.T_w_kf = T_w_kf;
+  c.S_w_kf = geometry::Sim3::fromSE3(T_w_kf);
   const int stride = std::max(1, settings_.stride);
   const float max_rel2 = static_cast<float>(settings_.max_relative_sigma * settings_.max_relative_sigma);
   auto point = [&](int x, int y, Eigen::Vector3f& p) {
@@ -70,10 +70,10 @@ void GlobalModel::setKeyframe(int id, const geometry::SE3& T_w_kf, const cv::Mat
   keyframes_[id] = std::move(c);
 }
 
-bool GlobalModel::setKeyframePose(int id, const geometry::SE3& T_w_kf) {
+bool GlobalModel::setKeyframePose(int id, const geometry::Sim3& S_w_kf) {
   auto it = keyframes_.find(id);
   if (it == keyframes_.end()) return false;
-  it->second.T_w_kf = T_w_kf;
+  it->second.S_w_kf = S_w_kf;
   return true;
 }
 
@@ -101,7 +101,7 @@ struct KeyEq {
 std::vector<ModelPoint> GlobalModel::fuse(ModelStats* stats) const {
   std::vector<float> medians;
   for (const auto& [id, c] : keyframes_)
-    if (c.footprint > 0) medians.push_back(c.footprint);
+    if (c.footprint > 0) medians.push_back(c.footprint * static_cast<float>(c.S_w_kf.scale()));
   std::vector<ModelPoint> out;
   if (stats) *stats = ModelStats{};
   if (medians.empty()) return out;
@@ -110,11 +110,12 @@ std::vector<ModelPoint> GlobalModel::fuse(ModelStats* stats) const {
 
   std::unordered_map<Eigen::Vector3i, Accumulator, KeyHash, KeyEq> voxels;
   for (const auto& [id, c] : keyframes_) {
-    const Eigen::Matrix3f R = c.T_w_kf.rotationMatrix().cast<float>();
-    const Eigen::Vector3f t = c.T_w_kf.translation().cast<float>();
+    const Eigen::Matrix3f R = c.S_w_kf.rotationMatrix().cast<float>();
+    const float scale = static_cast<float>(c.S_w_kf.scale());
+    const Eigen::Vector3f t = c.S_w_kf.translation().cast<float>();
     for (std::size_t i = 0; i < c.samples.size(); ++i) {
       const Sample& s = c.samples[i];
-      const Eigen::Vector3f p = R * s.p_kf + t;
+      const Eigen::Vector3f p = scale * (R * s.p_kf) + t;
       const Eigen::Array3d cell = (p.cast<double>() / voxel).array().floor();
       if (!cell.allFinite() || cell.abs().maxCoeff() > 2e9) continue;  // a diverged pose: not in the model
       const Eigen::Vector3i key(cell.cast<int>().matrix());

@@ -15,6 +15,7 @@
 
 #include "cnnslam/camera/pinhole_camera.h"
 #include "cnnslam/geometry/se3.h"
+#include "cnnslam/geometry/sim3.h"
 
 namespace cnnslam::map {
 
@@ -51,8 +52,9 @@ class GlobalModel {
   // `camera`'s resolution; `class_probabilities` (one CV_32F map per class, same size) may be empty.
   void setKeyframe(int id, const geometry::SE3& T_w_kf, const cv::Mat& depth, const cv::Mat& var, const cv::Mat& bgr,
                    const camera::PinholeCamera& camera, const std::vector<cv::Mat>& class_probabilities = {});
-  // Re-places a key-frame (after a pose-graph optimisation). Returns false for an unknown id.
-  bool setKeyframePose(int id, const geometry::SE3& T_w_kf);
+  // Re-places a key-frame (after a pose-graph optimisation): a similarity, since the graph may also correct
+  // the scale of a relative-depth key-frame (its points are scaled by S_w_kf.scale()). False for an unknown id.
+  bool setKeyframePose(int id, const geometry::Sim3& S_w_kf);
 
   std::vector<ModelPoint> fuse(ModelStats* stats = nullptr) const;
   int numClasses() const { return num_classes_; }
@@ -65,7 +67,7 @@ class GlobalModel {
     float weight;
   };
   struct Contribution {
-    geometry::SE3 T_w_kf;
+    geometry::Sim3 S_w_kf;
     std::vector<Sample> samples;
     std::vector<float> probabilities;  // num_classes per sample, in sample order
     float median_depth = 0;

@@ -143,6 +143,13 @@ PoseGraphResult PoseGraph::optimise(const PoseGraphSettings& settings) {
     ++result.rejected_edges;
     nodes_ = initial;
   }
+  // A rejected edge stays out: the next optimisation starts from a solution that already disagrees with it.
+  if (result.usable && result.rejected_edges > 0) {
+    std::vector<PoseGraphEdge> kept;
+    for (std::size_t k = 0; k < edges_.size(); ++k)
+      if (active[k]) kept.push_back(edges_[k]);
+    edges_ = std::move(kept);
+  }
   return result;
 }
 

@@ -37,7 +37,7 @@ struct PoseGraphResult {
   bool usable = false;  // the solver ended with a usable solution
   double initial_cost = 0, final_cost = 0;
   int iterations = 0;
-  int rejected_edges = 0;  // removable edges found inconsistent with the rest and left out
+  int rejected_edges = 0;  // removable edges found inconsistent with the rest, left out and removed from the graph
   std::string message;
 };
 

@@ -31,6 +31,7 @@ struct FrameReport {
 // being the active key-frame or the run ends (final = true; again if it becomes active once more).
 struct KeyframeReport {
   int id = 0;
+  int parent_id = -1;        // the key-frame it was tracked from when it was made (-1: the first)
   bool final = false;
   int frame_index = 0;
   double timestamp_s = 0.0;

@@ -106,6 +106,7 @@ bool Odometry::completeKeyframe(const data::Frame& frame, const cv::Mat& image_p
     return false;
   }
   kf->id = next_keyframe_id_++;
+  kf->parent_id = active_ ? active_->id : -1;
   kf->frame_index = frame.index;
   kf->T_w_kf = T_w_c;
   kf->depth_m = depth;
@@ -128,6 +129,7 @@ bool Odometry::completeKeyframe(const data::Frame& frame, const cv::Mat& image_p
 void Odometry::reportKeyframe(const Keyframe& kf, bool final) {
   publish::KeyframeReport report;
   report.id = kf.id;
+  report.parent_id = kf.parent_id;
   report.final = final;
   report.frame_index = kf.frame_index;
   report.timestamp_s = kf.timestamp_s;

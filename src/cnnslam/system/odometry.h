@@ -122,6 +122,7 @@ class Odometry {
  private:
   struct Keyframe {
     int id = 0;
+    int parent_id = -1;
     int frame_index = 0;
     geometry::SE3 T_w_kf;
     cv::Mat depth_m, depth_var_m2;  // processing resolution

@@ -1,0 +1,105 @@
+#include "cnnslam/loop/loop_detector.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+#include <opencv2/features2d.hpp>
+
+namespace cnnslam::loop {
+
+void LoopDetector::features(const cv::Mat& gray8, std::vector<cv::KeyPoint>& keypoints, cv::Mat& descriptors) const {
+  CV_Assert(gray8.type() == CV_8UC1);
+  // A fixed seed-free detector: ORB is deterministic for a given image.
+  cv::Ptr<cv::ORB> orb = cv::ORB::create(settings_.features);
+  orb->detectAndCompute(gray8, cv::noArray(), keypoints, descriptors);
+}
+
+void LoopDetector::add(int id, const cv::Mat& gray8, const cv::Mat& depth, const camera::PinholeCamera& camera) {
+  CV_Assert(depth.type() == CV_32FC1 && depth.size() == gray8.size());
+  std::vector<cv::KeyPoint> keypoints;
+  Entry e;
+  features(gray8, keypoints, e.descriptors);
+  for (const cv::KeyPoint& kp : keypoints) {
+    e.pixels.push_back(kp.pt);
+    const int x = static_cast<int>(std::lround(kp.pt.x)), y = static_cast<int>(std::lround(kp.pt.y));
+    float d = 0;
+    if (x >= 0 && y >= 0 && x < depth.cols && y < depth.rows) d = depth.at<float>(y, x);
+    Eigen::Vector3f X = Eigen::Vector3f::Zero();
+    if (d > 0 && std::isfinite(d)) X = camera.unproject(Eigen::Vector2d(kp.pt.x, kp.pt.y), d).cast<float>();
+    e.points.push_back(X);
+  }
+  entries_[id] = std::move(e);
+}
+
+std::vector<LoopCandidate> LoopDetector::query(const cv::Mat& gray8, const camera::PinholeCamera& camera,
+                                               int max_id) const {
+  std::vector<LoopCandidate> out;
+  std::vector<cv::KeyPoint> keypoints;
+  cv::Mat descriptors;
+  features(gray8, keypoints, descriptors);
+  if (descriptors.rows < settings_.min_matches) return out;
+  const cv::Matx33d K(camera.fx(), 0, camera.cx(), 0, camera.fy(), camera.cy(), 0, 0, 1);
+  cv::BFMatcher matcher(cv::NORM_HAMMING);
+  for (const auto& [id, e] : entries_) {
+    if (id > max_id) break;
+    if (e.descriptors.rows < settings_.min_matches) continue;
+    std::vector<std::vector<cv::DMatch>> knn;
+    matcher.knnMatch(descriptors, e.descriptors, knn, 2);
+    std::vector<cv::Point2f> from_candidate, in_query;
+    std::vector<int> train;
+    for (const auto& m : knn) {
+      if (m.size() < 2 || m[0].distance >= settings_.ratio * m[1].distance) continue;
+      from_candidate.push_back(e.pixels[static_cast<std::size_t>(m[0].trainIdx)]);
+      in_query.push_back(keypoints[static_cast<std::size_t>(m[0].queryIdx)].pt);
+      train.push_back(m[0].trainIdx);
+    }
+    if (static_cast<int>(in_query.size()) < settings_.min_matches) continue;
+    // OpenCV's RANSAC uses a fixed-seed generator: the same images give the same answer.
+    cv::Mat mask;
+    const cv::Mat E = cv::findEssentialMat(from_candidate, in_query, K, cv::RANSAC, 0.999, settings_.max_epipolar_px, mask);
+    if (E.rows != 3 || E.cols != 3) continue;  // none, or several solutions stacked: ambiguous
+    cv::Mat R_cv, t_cv;
+    const int inliers = cv::recoverPose(E, from_candidate, in_query, K, R_cv, t_cv, mask);
+    if (inliers < settings_.min_inliers) continue;
+    Eigen::Matrix3d R;
+    Eigen::Vector3d t_dir;
+    cv::cv2eigen(R_cv, R);
+    cv::cv2eigen(t_cv, t_dir);
+    // Translation length from the candidate's 3D points, the rotation fixed: each inlier's bearing b in the
+    // query must be parallel to R X + t, i.e. b x (R X + t) = 0, linear in t.
+    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+    int used = 0;
+    for (std::size_t i = 0; i < in_query.size(); ++i) {
+      if (!mask.at<uchar>(static_cast<int>(i))) continue;
+      const Eigen::Vector3f& X = e.points[static_cast<std::size_t>(train[i])];
+      if (X.z() <= 0) continue;
+      const Eigen::Vector3d b((in_query[i].x - camera.cx()) / camera.fx(), (in_query[i].y - camera.cy()) / camera.fy(), 1.0);
+      Eigen::Matrix3d B;
+      B << 0, -b.z(), b.y(), b.z(), 0, -b.x(), -b.y(), b.x(), 0;
+      // B (R X + t) = 0  =>  B t = -B R X; normal equations.
+      A += B.transpose() * B;
+      rhs -= B.transpose() * (B * (R * X.cast<double>()));
+      ++used;
+    }
+    if (used < settings_.min_inliers / 2) continue;
+    const Eigen::Vector3d t = A.ldlt().solve(rhs);
+    if (!t.allFinite() || t.norm() < 1e-9 || t.normalized().dot(t_dir.normalized()) < settings_.min_direction_cos)
+      continue;
+    LoopCandidate c;
+    c.id = id;
+    c.T_query_candidate = geometry::SE3(geometry::SO3::fromMatrix(R), t);
+    c.matches = static_cast<int>(in_query.size());
+    c.inliers = inliers;
+    out.push_back(c);
+  }
+  std::sort(out.begin(), out.end(), [](const LoopCandidate& a, const LoopCandidate& b) {
+    return a.inliers != b.inliers ? a.inliers > b.inliers : a.id < b.id;
+  });
+  if (static_cast<int>(out.size()) > settings_.max_candidates) out.resize(static_cast<std::size_t>(settings_.max_candidates));
+  return out;
+}
+
+}  // namespace cnnslam::loop

@@ -1,0 +1,58 @@
+#pragma once
+// Place recognition for loop closure (the paper has none; ORB-SLAM's idea, kept small): every key-frame's
+// ORB features with their 3D points from its depth; a new key-frame is matched against the older ones
+// (Hamming distance, ratio test) and a match is kept only if a relative pose explains it. The rotation and
+// the direction of travel come from the essential matrix (five-point RANSAC), which needs no depth: on CNN
+// depth PnP's rotation is 5-15 degrees off on 7-Scenes revisits, the essential matrix's about 1. The
+// length of the translation then comes from the older key-frame's depth at the inliers, and must agree
+// with the essential matrix's direction.
+#include <map>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core/mat.hpp>
+
+#include "cnnslam/camera/pinhole_camera.h"
+#include "cnnslam/geometry/se3.h"
+
+namespace cnnslam::loop {
+
+struct LoopDetectorSettings {
+  int features = 600;              // ORB features per key-frame
+  float ratio = 0.8f;              // Lowe's ratio test on the two nearest descriptors
+  int min_matches = 30;            // ratio-test matches with a 3D point before PnP is tried
+  int min_inliers = 25;            // PnP inliers for a candidate
+  float max_epipolar_px = 1.5f;    // RANSAC threshold of the essential matrix
+  float min_direction_cos = 0.9f;  // depth-based translation vs the essential matrix's direction
+  int max_candidates = 2;          // best candidates returned per query (by inliers)
+};
+
+struct LoopCandidate {
+  int id = 0;                      // the older key-frame
+  geometry::SE3 T_query_candidate; // maps the candidate's points into the query's frame (candidate's units)
+  int matches = 0, inliers = 0;
+};
+
+class LoopDetector {
+ public:
+  explicit LoopDetector(LoopDetectorSettings settings = {}) : settings_(settings) {}
+
+  // Adds (or replaces) a key-frame: grey 8-bit image and depth (CV_32F, 0 = unknown), both at `camera`'s size.
+  void add(int id, const cv::Mat& gray8, const cv::Mat& depth, const camera::PinholeCamera& camera);
+  // Candidates among the stored key-frames with id <= max_id for an image (grey 8-bit, `camera`'s size),
+  // best first.
+  std::vector<LoopCandidate> query(const cv::Mat& gray8, const camera::PinholeCamera& camera, int max_id) const;
+  int size() const { return static_cast<int>(entries_.size()); }
+
+ private:
+  struct Entry {
+    cv::Mat descriptors;                  // one row per feature
+    std::vector<cv::Point2f> pixels;
+    std::vector<Eigen::Vector3f> points;  // in the key-frame's frame and units; z = 0 where no depth
+  };
+  void features(const cv::Mat& gray8, std::vector<cv::KeyPoint>& keypoints, cv::Mat& descriptors) const;
+  LoopDetectorSettings settings_;
+  std::map<int, Entry> entries_;
+};
+
+}  // namespace cnnslam::loop

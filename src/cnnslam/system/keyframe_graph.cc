@@ -1,0 +1,358 @@
+#include "cnnslam/system/keyframe_graph.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include <opencv2/imgproc.hpp>
+
+#include "cnnslam/util/error.h"
+
+namespace cnnslam::system {
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+double seconds(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+double angleDeg(const geometry::SO3& r) { return r.log().norm() * 180.0 / kPi; }
+}  // namespace
+
+KeyframeGraph::KeyframeGraph(const camera::PinholeCamera& camera, int pyramid_levels,
+                             tracking::TrackerSettings tracker, tracking::SelectionSettings selection,
+                             KeyframeGraphSettings settings)
+    : camera_(camera),
+      levels_(pyramid_levels),
+      tracker_([&] {
+        tracking::TrackerSettings t = tracker;
+        t.min_usable_share = settings.align_min_usable_share;
+        t.max_residual_rms = settings.align_max_residual_rms;
+        return t;
+      }()),
+      selection_(selection),
+      settings_(settings),
+      loops_(settings.loop),
+      worker_([this] { run(); }) {}
+
+KeyframeGraph::~KeyframeGraph() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+  }
+  wake_.notify_all();
+  if (worker_.joinable()) worker_.join();
+}
+
+void KeyframeGraph::onFrame(const publish::FrameReport& r) {
+  FrameRecord f;
+  f.timestamp_s = r.timestamp_s;
+  f.T_w_c_odometry = r.T_w_c;
+  const auto it = odometry_poses_.find(r.keyframe_id);
+  if (it != odometry_poses_.end()) {
+    f.keyframe_id = r.keyframe_id;
+    f.T_kf_c = it->second.inverse() * r.T_w_c;
+  }
+  frames_.push_back(f);
+}
+
+void KeyframeGraph::onKeyframe(const publish::KeyframeReport& r) {
+  odometry_poses_.emplace(r.id, r.T_w_kf);
+  if (!r.final || r.depth_m.empty() || r.image_bgr.empty()) return;
+  std::unique_lock<std::mutex> lock(mutex_);
+  if (!error_.empty() || stop_) return;
+  // Bounded: a worker that falls behind slows the frames down rather than growing without end.
+  done_.wait(lock, [&] { return static_cast<int>(queue_.size()) < settings_.queue_capacity || !error_.empty(); });
+  queue_.push_back(r);  // the maps are the odometry's copies (or no longer written): shared, not copied again
+  lock.unlock();
+  wake_.notify_one();
+}
+
+void KeyframeGraph::finish() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  done_.wait(lock, [&] { return (queue_.empty() && !busy_) || !error_.empty(); });
+  if (!error_.empty()) throw Error("key-frame graph: " + error_);
+}
+
+void KeyframeGraph::run() {
+  for (;;) {
+    publish::KeyframeReport r;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      wake_.wait(lock, [&] { return stop_ || !queue_.empty(); });
+      if (queue_.empty()) return;  // stopping with nothing left
+      r = std::move(queue_.front());
+      queue_.pop_front();
+      busy_ = true;
+    }
+    std::string failure;
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+      process(r);
+    } catch (const std::exception& e) {
+      failure = "key-frame " + std::to_string(r.id) + ": " + e.what();
+    }
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stats_.work_s += seconds(t0);
+      busy_ = false;
+      if (!failure.empty()) {
+        error_ = failure;
+        queue_.clear();
+      }
+    }
+    done_.notify_all();
+  }
+}
+
+double KeyframeGraph::depthRatio(const Node& a, const Node& b, const geometry::SE3& T_b_a) const {
+  const tracking::LevelPoints& pts = a.reference.level(0);
+  const Eigen::Matrix3f R = T_b_a.rotationMatrix().cast<float>();
+  const Eigen::Vector3f t = T_b_a.translation().cast<float>();
+  std::vector<float> ratios;
+  ratios.reserve(pts.size());
+  for (const Eigen::Vector3f& p : pts.p_ref) {
+    const Eigen::Vector3f pc = R * p + t;
+    if (pc.z() <= 1e-3f) continue;
+    const Eigen::Vector2d uv = camera_.project(pc.cast<double>());
+    const int x = static_cast<int>(std::lround(uv.x())), y = static_cast<int>(std::lround(uv.y()));
+    if (x < 0 || y < 0 || x >= b.depth_m.cols || y >= b.depth_m.rows) continue;
+    const float z = b.depth_m.at<float>(y, x);
+    if (z > 0 && std::isfinite(z)) ratios.push_back(z / pc.z());
+  }
+  if (ratios.size() < 50) return 0.0;
+  auto mid = ratios.begin() + static_cast<long>(ratios.size() / 2);
+  std::nth_element(ratios.begin(), mid, ratios.end());
+  return *mid;
+}
+
+std::optional<geometry::Sim3> KeyframeGraph::align(const Node& a, const Node& b, const geometry::SE3& T_b_a_init) {
+  const tracking::TrackingResult ab = tracker_.track(a.reference, *b.pyramid, T_b_a_init);
+  if (!ab.ok) {
+    spdlog::debug("align {} -> {}: {} (usable {:.2f}, rms {:.1f})", a.id, b.id, ab.failure, ab.usable_share,
+                  ab.residual_rms);
+    return std::nullopt;
+  }
+  const double rho_ab = depthRatio(a, b, ab.T_cur_ref);  // b's units per a's
+  if (!(rho_ab > 0)) return std::nullopt;
+  // The other way, from the first result; b's depth sets the units of that translation.
+  geometry::SE3 T_a_b_init = ab.T_cur_ref.inverse();
+  T_a_b_init.translation() *= rho_ab;
+  const tracking::TrackingResult ba = tracker_.track(b.reference, *a.pyramid, T_a_b_init);
+  if (!ba.ok) {
+    spdlog::debug("align {} <- {}: {} (usable {:.2f}, rms {:.1f})", a.id, b.id, ba.failure, ba.usable_share,
+                  ba.residual_rms);
+    return std::nullopt;
+  }
+  const double rho_ba = depthRatio(b, a, ba.T_cur_ref);  // a's units per b's
+  if (!(rho_ba > 0)) return std::nullopt;
+  // Both directions in a's units: their composition should be the identity.
+  geometry::SE3 T_a_b = ba.T_cur_ref;
+  T_a_b.translation() /= rho_ab;
+  const geometry::SE3 loop = ab.T_cur_ref * T_a_b;
+  const double depth = std::max(1e-6, a.reference.meanDepth());
+  spdlog::debug("align {} <-> {}: reciprocal {:.3f} of depth, {:.2f} deg, log scale {:.3f}; rho {:.3f}", a.id, b.id,
+                loop.translation().norm() / depth, angleDeg(loop.so3()), std::log(rho_ab) + std::log(rho_ba), rho_ab);
+  if (loop.translation().norm() / depth > settings_.view_max_reciprocal_translation ||
+      angleDeg(loop.so3()) > settings_.view_max_reciprocal_rotation_deg ||
+      std::abs(std::log(rho_ab) + std::log(rho_ba)) > settings_.max_log_scale_inconsistency)
+    return std::nullopt;
+  const double log_rho = 0.5 * (std::log(rho_ab) - std::log(rho_ba));
+  // S_a_b maps b's points (b's units) into a: scale them to a's units (1 / rho), then the rigid motion.
+  return geometry::Sim3::fromSE3(ab.T_cur_ref.inverse(), std::exp(-log_rho));
+}
+
+std::optional<geometry::Sim3> KeyframeGraph::loopMeasurement(const Node& a, const Node& b,
+                                                             const geometry::SE3& T_b_a) const {
+  // The pose is the appearance match's (rotation from the essential matrix, translation length from a's
+  // depth); the two depth maps must then agree on one scale ratio both ways.
+  const double rho_ab = depthRatio(a, b, T_b_a);
+  if (!(rho_ab > 0)) return std::nullopt;
+  geometry::SE3 T_a_b = T_b_a.inverse();
+  T_a_b.translation() *= rho_ab;  // in b's units
+  const double rho_ba = depthRatio(b, a, T_a_b);
+  if (!(rho_ba > 0)) return std::nullopt;
+  const double inconsistency = std::log(rho_ab) + std::log(rho_ba);
+  spdlog::debug("loop {} -> {}: depth ratio {:.3f}, back {:.3f}", a.id, b.id, rho_ab, 1.0 / rho_ba);
+  if (std::abs(inconsistency) > settings_.max_log_scale_inconsistency) return std::nullopt;
+  const double log_rho = 0.5 * (std::log(rho_ab) - std::log(rho_ba));
+  return geometry::Sim3::fromSE3(T_b_a.inverse(), std::exp(-log_rho));
+}
+
+void KeyframeGraph::addEdge(const Node& from, const Node& to, const geometry::Sim3& S_from_to, double sigma_t,
+                            double sigma_r, double sigma_s, bool removable) {
+  optimize::PoseGraphEdge e;
+  e.from = from.id;
+  e.to = to.id;
+  e.S_from_to = S_from_to;
+  e.sigma_translation = sigma_t * std::max(1e-3, from.reference.meanDepth());
+  e.sigma_rotation = sigma_r;
+  e.sigma_log_scale = sigma_s;
+  e.removable = removable;
+  graph_.addEdge(e);
+}
+
+void KeyframeGraph::process(const publish::KeyframeReport& r) {
+  auto node = std::make_unique<Node>();
+  node->id = r.id;
+  node->parent_id = r.parent_id;
+  node->timestamp_s = r.timestamp_s;
+  node->T_w_kf_odometry = r.T_w_kf;
+  node->depth_m = r.depth_m;
+  cv::cvtColor(r.image_bgr, node->gray8, cv::COLOR_BGR2GRAY);
+  if (node->gray8.cols != camera_.width() || node->gray8.rows != camera_.height() ||
+      r.depth_m.size() != node->gray8.size())
+    throw Error("its image is " + std::to_string(node->gray8.cols) + "x" + std::to_string(node->gray8.rows) +
+                ", the processing camera " + std::to_string(camera_.width()) + "x" + std::to_string(camera_.height()));
+  node->pyramid = std::make_unique<image::Pyramid>(camera_.width(), camera_.height(), levels_);
+  node->pyramid->build(node->gray8);
+  node->reference.build(*node->pyramid, camera_, r.depth_m, r.depth_var_m2, selection_);
+  loops_.add(r.id, node->gray8, r.depth_m, camera_);
+
+  const auto existing = nodes_.find(r.id);
+  if (existing != nodes_.end()) {
+    // Reported again (it was active once more after a recovery): newer depth, same place in the graph.
+    existing->second = std::move(node);
+    return;
+  }
+  Node& k = *node;
+  // The parent is the key-frame this one was tracked from; a key-frame made after a failed one may name one
+  // the graph never got: then the newest node.
+  const Node* parent = nullptr;
+  if (nodes_.count(k.parent_id)) parent = nodes_.at(k.parent_id).get();
+  else if (!nodes_.empty()) parent = nodes_.rbegin()->second.get();
+  nodes_[k.id] = std::move(node);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++stats_.keyframes;
+  }
+  if (!parent) {
+    graph_.addNode(k.id, geometry::Sim3::fromSE3(k.T_w_kf_odometry), true);  // anchors the gauge
+    return;
+  }
+  // Tracking edge: the odometry's relative pose, the scale from the depth maps (kept at 1 if they do not overlap).
+  const geometry::SE3 T_p_k = parent->T_w_kf_odometry.inverse() * k.T_w_kf_odometry;
+  double rho = depthRatio(*parent, k, T_p_k.inverse());
+  if (!(rho > 0) || !settings_.optimise_scale) rho = 1.0;
+  const geometry::Sim3 S_p_k = geometry::Sim3::fromSE3(T_p_k, 1.0 / rho);
+  spdlog::debug("key-frame {}: parent {}, depth ratio {:.3f}", k.id, parent->id, rho);
+  // Placed where the graph has its parent, so earlier corrections carry over to it.
+  graph_.addNode(k.id, graph_.pose(parent->id) * S_p_k);
+  addEdge(*parent, k, S_p_k, settings_.tracking_sigma_translation, settings_.tracking_sigma_rotation,
+          settings_.tracking_sigma_log_scale, false);
+  int view_edges = 0, loop_edges = 0, attempts = 0, rejected = 0, candidates = 0;
+  std::vector<int> linked{parent->id};
+
+  // Older key-frames with a similar view, by the graph's current poses.
+  const geometry::Sim3 S_w_k = graph_.pose(k.id);
+  std::vector<std::pair<double, int>> near;
+  for (const auto& [id, n] : nodes_) {
+    if (id == k.id || id == parent->id) continue;
+    const geometry::Sim3 S_j_k = graph_.pose(id).inverse() * S_w_k;
+    const double distance = S_j_k.translation().norm() / std::max(1e-6, n->reference.meanDepth());
+    const double angle = angleDeg(S_j_k.so3());
+    if (distance > settings_.view_max_distance || angle > settings_.view_max_angle_deg) continue;
+    near.push_back({distance / settings_.view_max_distance + angle / settings_.view_max_angle_deg, id});
+  }
+  std::sort(near.begin(), near.end());
+  if (static_cast<int>(near.size()) > settings_.view_candidates) near.resize(static_cast<std::size_t>(settings_.view_candidates));
+  for (const auto& [score, id] : near) {
+    const Node& j = *nodes_.at(id);
+    const geometry::Sim3 S_j_k = graph_.pose(id).inverse() * S_w_k;
+    ++attempts;
+    const auto S = align(j, k, S_j_k.toSE3().inverse());
+    if (!S) {
+      ++rejected;
+      continue;
+    }
+    addEdge(j, k, settings_.optimise_scale ? *S : geometry::Sim3::fromSE3(S->toSE3()), settings_.view_sigma_translation,
+            settings_.view_sigma_rotation, settings_.view_sigma_log_scale, true);
+    linked.push_back(id);
+    ++view_edges;
+  }
+
+  // Loops: older key-frames that look the same, whatever the graph thinks of where they are.
+  std::vector<std::pair<int, int>> new_loops;
+  if (settings_.loop_closure && k.id - settings_.loop_min_separation >= 0) {
+    for (const loop::LoopCandidate& c : loops_.query(k.gray8, camera_, k.id - settings_.loop_min_separation)) {
+      if (std::find(linked.begin(), linked.end(), c.id) != linked.end() || !nodes_.count(c.id)) continue;
+      ++candidates;
+      const Node& j = *nodes_.at(c.id);
+      // S_j_k as the graph has it now, against the match's rotation.
+      const double from_graph =
+          angleDeg((graph_.pose(c.id).inverse() * S_w_k).so3() * c.T_query_candidate.so3());
+      const auto S = from_graph <= settings_.loop_max_rotation_from_graph_deg ? loopMeasurement(j, k, c.T_query_candidate)
+                                                                              : std::nullopt;
+      spdlog::debug("loop candidate {} for {}: {} matches, {} inliers, {:.1f} deg from the graph: {}", c.id, k.id,
+                    c.matches, c.inliers, from_graph, S ? "edge" : "rejected");
+      if (!S) {
+        ++rejected;
+        continue;
+      }
+      addEdge(j, k, settings_.optimise_scale ? *S : geometry::Sim3::fromSE3(S->toSE3()),
+              settings_.loop_sigma_translation, settings_.loop_sigma_rotation, settings_.loop_sigma_log_scale, true);
+      linked.push_back(c.id);
+      new_loops.push_back({c.id, k.id});
+      ++loop_edges;
+    }
+  }
+
+  optimize::PoseGraphResult result;
+  double optimise_s = 0;
+  if (view_edges + loop_edges > 0) {
+    optimize::PoseGraphSettings gs = settings_.graph;
+    gs.optimise_scale = settings_.optimise_scale;
+    const auto t0 = std::chrono::steady_clock::now();
+    result = graph_.optimise(gs);
+    optimise_s = seconds(t0);
+    if (!result.usable) spdlog::warn("key-frame graph: the optimisation failed ({})", result.message);
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  ++stats_.tracking_edges;
+  stats_.view_edges += view_edges;
+  stats_.loop_edges += loop_edges;
+  stats_.view_attempts += attempts;
+  stats_.loop_candidates += candidates;
+  stats_.rejected_alignments += rejected;
+  stats_.rejected_edges += result.rejected_edges;
+  if (view_edges + loop_edges > 0) ++stats_.optimisations;
+  stats_.optimise_s += optimise_s;
+  for (const auto& l : new_loops) stats_.loops.push_back(l);
+}
+
+std::map<int, geometry::Sim3> KeyframeGraph::keyframePoses() const {
+  std::map<int, geometry::Sim3> out;
+  for (const auto& [id, n] : nodes_) out[id] = graph_.pose(id);
+  return out;
+}
+
+data::Trajectory KeyframeGraph::trajectory() const {
+  const std::map<int, geometry::Sim3> poses = keyframePoses();
+  data::Trajectory out;
+  out.reserve(frames_.size());
+  for (const FrameRecord& f : frames_) {
+    const auto it = poses.find(f.keyframe_id);
+    if (it == poses.end()) {
+      out.push_back({f.timestamp_s, f.T_w_c_odometry});  // before the first key-frame: nothing to re-place with
+      continue;
+    }
+    const geometry::Sim3& S = it->second;
+    // S_w_kf * T_kf_c, the frame's offset in the key-frame's units.
+    const geometry::SE3 T_w_c(S.so3() * f.T_kf_c.so3(), S.scale() * (S.so3() * f.T_kf_c.translation()) + S.translation());
+    out.push_back({f.timestamp_s, T_w_c});
+  }
+  return out;
+}
+
+data::Trajectory KeyframeGraph::keyframeTrajectory() const {
+  data::Trajectory out;
+  for (const auto& [id, n] : nodes_) out.push_back({n->timestamp_s, graph_.pose(id).toSE3()});
+  return out;
+}
+
+KeyframeGraphStats KeyframeGraph::stats() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return stats_;
+}
+
+}  // namespace cnnslam::system

@@ -1,0 +1,147 @@
+#pragma once
+// The key-frame side of cnnslam (paper end of Sec. 3.3, with loop closure as LSD-SLAM and ORB-SLAM have it):
+// every key-frame, once final, becomes a node of a Sim(3) pose graph (optimize/pose_graph.h) with
+//  - an edge to the key-frame it was tracked from: the odometry's relative pose, its scale measured by
+//    comparing the two key-frames' depth maps;
+//  - edges to older key-frames with a similar view (a small relative pose in the graph), each measured by
+//    direct alignment of the two key-frames both ways, kept only when the two directions agree;
+//  - loop edges to older key-frames found by appearance (loop/loop_detector.h), verified the same way;
+// and the graph is optimised after each key-frame that brought a view or loop edge.
+// The odometry is not disturbed: each frame keeps its pose relative to the key-frame it was tracked against
+// and is re-placed with it (trajectory()). The key-frame work runs on a thread of its own, fed through a
+// bounded queue in the order the key-frames come, so its results do not depend on timing.
+#include <condition_variable>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "cnnslam/camera/pinhole_camera.h"
+#include "cnnslam/data/trajectory.h"
+#include "cnnslam/geometry/sim3.h"
+#include "cnnslam/image/pyramid.h"
+#include "cnnslam/loop/loop_detector.h"
+#include "cnnslam/optimize/pose_graph.h"
+#include "cnnslam/publish/output_sink.h"
+#include "cnnslam/tracking/direct_tracker.h"
+#include "cnnslam/tracking/reference_frame.h"
+
+namespace cnnslam::system {
+
+struct KeyframeGraphSettings {
+  bool optimise_scale = true;          // Sim(3) (relative depth); false for metric depth: SE(3)
+  int view_candidates = 2;             // older key-frames with a similar view aligned against a new one
+  double view_max_distance = 0.5;      // relative translation over the older key-frame's mean depth
+  double view_max_angle_deg = 20.0;
+  bool loop_closure = true;
+  int loop_min_separation = 6;         // key-frames between a loop's ends (nearer ones are view candidates)
+  // Edge standard deviations: translation relative to the mean depth, rotation (rad), log scale. Measured on
+  // 7-Scenes with PyDNet: the odometry drifts by about a degree of rotation per key-frame (30 degrees over
+  // frames 250-400) and its scale by a factor of 2 over 20 key-frames; a loop's rotation from the essential
+  // matrix is 1.5-5 degrees off.
+  double tracking_sigma_translation = 0.03, tracking_sigma_rotation = 0.02, tracking_sigma_log_scale = 0.03;
+  double view_sigma_translation = 0.02, view_sigma_rotation = 0.01, view_sigma_log_scale = 0.03;
+  double loop_sigma_translation = 0.1, loop_sigma_rotation = 0.1, loop_sigma_log_scale = 0.05;
+  // A view alignment is kept when its two directions agree this well (translation relative to the mean depth).
+  double view_max_reciprocal_translation = 0.03, view_max_reciprocal_rotation_deg = 1.5;
+  double max_log_scale_inconsistency = 0.1;  // the depth ratio one way against the other way (views and loops)
+  // A loop whose rotation is further than this from the graph's current estimate is not believed: drift is
+  // large, but not that large.
+  double loop_max_rotation_from_graph_deg = 30.0;
+  // Key-frame to key-frame alignment sees larger view changes than frame tracking, so higher residuals and
+  // less overlap are normal: its own quality thresholds (the reciprocal check is what rejects).
+  float align_min_usable_share = 0.2f;
+  float align_max_residual_rms = 45.0f;
+  int queue_capacity = 8;              // key-frames waiting for the worker before the frame thread waits
+  optimize::PoseGraphSettings graph;
+  loop::LoopDetectorSettings loop;
+};
+
+struct KeyframeGraphStats {
+  int keyframes = 0;
+  int tracking_edges = 0, view_edges = 0, loop_edges = 0;
+  int view_attempts = 0, loop_candidates = 0;  // alignments tried
+  int rejected_alignments = 0;                 // directions disagreed or tracking failed
+  int rejected_edges = 0;                      // taken out by the optimiser as inconsistent
+  int optimisations = 0;
+  double work_s = 0, optimise_s = 0;           // worker time in all, and in Ceres
+  std::vector<std::pair<int, int>> loops;      // (older, newer) key-frame ids of the loop edges
+};
+
+class KeyframeGraph : public publish::OutputSink {
+ public:
+  // `camera` is the processing camera; tracker and selection settings as the odometry's.
+  KeyframeGraph(const camera::PinholeCamera& camera, int pyramid_levels, tracking::TrackerSettings tracker,
+                tracking::SelectionSettings selection, KeyframeGraphSettings settings = {});
+  ~KeyframeGraph() override;
+  KeyframeGraph(const KeyframeGraph&) = delete;
+  KeyframeGraph& operator=(const KeyframeGraph&) = delete;
+
+  // Called from the frame thread.
+  void onFrame(const publish::FrameReport& r) override;
+  void onKeyframe(const publish::KeyframeReport& r) override;
+  // Waits for the queued key-frames (call after the odometry's finish()). Rethrows what the worker failed on.
+  void finish();
+
+  // After finish(): the optimised key-frame poses, every frame re-placed with its key-frame, the key-frames as
+  // a trajectory (the rigid part; the scale of a key-frame goes with its depth).
+  std::map<int, geometry::Sim3> keyframePoses() const;
+  data::Trajectory trajectory() const;
+  data::Trajectory keyframeTrajectory() const;
+  KeyframeGraphStats stats() const;
+
+ private:
+  struct Node {
+    int id = 0, parent_id = -1;
+    double timestamp_s = 0;
+    geometry::SE3 T_w_kf_odometry;
+    cv::Mat depth_m, gray8;
+    std::unique_ptr<image::Pyramid> pyramid;
+    tracking::ReferenceFrame reference;
+  };
+  struct FrameRecord {
+    double timestamp_s = 0;
+    int keyframe_id = -1;
+    geometry::SE3 T_kf_c, T_w_c_odometry;
+  };
+  void run();
+  void process(const publish::KeyframeReport& r);
+  // Median of (b's depth) / (a's point depth seen from b) over a's reference points: b's depth units per a's.
+  double depthRatio(const Node& a, const Node& b, const geometry::SE3& T_b_a) const;
+  // Direct alignment of b against a both ways from T_b_a_init (a's units); S_a_b when the directions agree.
+  std::optional<geometry::Sim3> align(const Node& a, const Node& b, const geometry::SE3& T_b_a_init);
+  // A loop edge from the appearance match's pose T_b_a (a's units), its scale from the depth maps: S_a_b when
+  // the two depth maps agree on the ratio both ways.
+  std::optional<geometry::Sim3> loopMeasurement(const Node& a, const Node& b, const geometry::SE3& T_b_a) const;
+  void addEdge(const Node& from, const Node& to, const geometry::Sim3& S_from_to, double sigma_t, double sigma_r,
+               double sigma_s, bool removable);
+
+  camera::PinholeCamera camera_;
+  int levels_;
+  tracking::DirectTracker tracker_;
+  tracking::SelectionSettings selection_;
+  KeyframeGraphSettings settings_;
+
+  // Frame thread only.
+  std::map<int, geometry::SE3> odometry_poses_;  // key-frame id -> pose when made
+  std::vector<FrameRecord> frames_;
+
+  // Worker only (read by the accessors after finish()).
+  std::map<int, std::unique_ptr<Node>> nodes_;
+  optimize::PoseGraph graph_;
+  loop::LoopDetector loops_;
+
+  mutable std::mutex mutex_;  // guards the queue, stats_, error_, busy_, stop_
+  std::condition_variable wake_, done_;
+  std::deque<publish::KeyframeReport> queue_;
+  bool busy_ = false, stop_ = false;
+  std::string error_;
+  KeyframeGraphStats stats_;
+  std::thread worker_;
+};
+
+}  // namespace cnnslam::system
