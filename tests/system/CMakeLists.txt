@@ -1,1 +1,2 @@
-cnnslam_test(test_system SOURCES test_odometry.cc test_monocular.cc DEPS cnnslam_system cnnslam_synth cnnslam_eval)
+cnnslam_test(test_system SOURCES test_odometry.cc test_monocular.cc test_keyframe_graph.cc ../support/orbit_views.cc
+  DEPS cnnslam_system cnnslam_synth cnnslam_eval)

@@ -67,27 +67,26 @@ std::vector<LoopCandidate> LoopDetector::query(const cv::Mat& gray8, const camer
     Eigen::Vector3d t_dir;
     cv::cv2eigen(R_cv, R);
     cv::cv2eigen(t_cv, t_dir);
-    // Translation length from the candidate's 3D points, the rotation fixed: each inlier's bearing b in the
-    // query must be parallel to R X + t, i.e. b x (R X + t) = 0, linear in t.
-    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
-    int used = 0;
+    // Translation length from the candidate's 3D points, rotation and direction fixed: each inlier's bearing
+    // b in the query must be parallel to R X + lambda t_dir, a length per point (least squares on
+    // b x (R X + lambda t_dir) = 0); their median, since a corner's depth may be the background's.
+    const Eigen::Vector3d t_unit = t_dir.normalized();
+    std::vector<double> lengths;
     for (std::size_t i = 0; i < in_query.size(); ++i) {
       if (!mask.at<uchar>(static_cast<int>(i))) continue;
       const Eigen::Vector3f& X = e.points[static_cast<std::size_t>(train[i])];
       if (X.z() <= 0) continue;
       const Eigen::Vector3d b((in_query[i].x - camera.cx()) / camera.fx(), (in_query[i].y - camera.cy()) / camera.fy(), 1.0);
-      Eigen::Matrix3d B;
-      B << 0, -b.z(), b.y(), b.z(), 0, -b.x(), -b.y(), b.x(), 0;
-      // B (R X + t) = 0  =>  B t = -B R X; normal equations.
-      A += B.transpose() * B;
-      rhs -= B.transpose() * (B * (R * X.cast<double>()));
-      ++used;
+      const Eigen::Vector3d bt = b.normalized().cross(t_unit);
+      if (bt.squaredNorm() < 0.01) continue;  // a bearing along the translation says nothing of its length
+      const Eigen::Vector3d bx = b.normalized().cross(R * X.cast<double>());
+      lengths.push_back(-bt.dot(bx) / bt.squaredNorm());
     }
-    if (used < settings_.min_inliers / 2) continue;
-    const Eigen::Vector3d t = A.ldlt().solve(rhs);
-    if (!t.allFinite() || t.norm() < 1e-9 || t.normalized().dot(t_dir.normalized()) < settings_.min_direction_cos)
-      continue;
+    if (static_cast<int>(lengths.size()) < settings_.min_inliers / 2) continue;
+    std::nth_element(lengths.begin(), lengths.begin() + static_cast<long>(lengths.size() / 2), lengths.end());
+    const double length = lengths[lengths.size() / 2];
+    if (!(length > 0) || !std::isfinite(length)) continue;
+    const Eigen::Vector3d t = length * t_unit;
     LoopCandidate c;
     c.id = id;
     c.T_query_candidate = geometry::SE3(geometry::SO3::fromMatrix(R), t);

@@ -4,8 +4,7 @@
 // (Hamming distance, ratio test) and a match is kept only if a relative pose explains it. The rotation and
 // the direction of travel come from the essential matrix (five-point RANSAC), which needs no depth: on CNN
 // depth PnP's rotation is 5-15 degrees off on 7-Scenes revisits, the essential matrix's about 1. The
-// length of the translation then comes from the older key-frame's depth at the inliers, and must agree
-// with the essential matrix's direction.
+// length of the translation then comes from the older key-frame's depth at the inliers (a robust median).
 #include <map>
 #include <vector>
 
@@ -23,7 +22,6 @@ struct LoopDetectorSettings {
   int min_matches = 30;            // ratio-test matches with a 3D point before PnP is tried
   int min_inliers = 25;            // PnP inliers for a candidate
   float max_epipolar_px = 1.5f;    // RANSAC threshold of the essential matrix
-  float min_direction_cos = 0.9f;  // depth-based translation vs the essential matrix's direction
   int max_candidates = 2;          // best candidates returned per query (by inliers)
 };
 

@@ -1,0 +1,48 @@
+// Place recognition: two rendered views of one place 15 degrees apart are matched with the right relative
+// pose (rotation from the essential matrix, translation length from the exact depth); a view of another
+// scene is not matched; only key-frames up to max_id are searched.
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include "cnnslam/loop/loop_detector.h"
+#include "orbit_views.h"
+
+using namespace cnnslam;
+
+namespace {
+cv::Mat gray(const cv::Mat& bgr) {
+  cv::Mat g;
+  cv::cvtColor(bgr, g, cv::COLOR_BGR2GRAY);
+  return g;
+}
+double angleDeg(const geometry::SO3& r) { return r.log().norm() * 180.0 / 3.14159265358979323846; }
+}  // namespace
+
+TEST(LoopDetector, FindsTheSamePlaceWithItsRelativePose) {
+  const test::Orbit orbit = test::renderOrbit(2, 15.0);
+  const auto& a = orbit.views[0];
+  const auto& b = orbit.views[1];
+  loop::LoopDetector detector;
+  detector.add(3, gray(a.bgr), a.depth_m, orbit.camera);
+  const auto found = detector.query(gray(b.bgr), orbit.camera, 3);
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_EQ(found[0].id, 3);
+  EXPECT_GE(found[0].inliers, 25);
+  const geometry::SE3 truth = b.T_w_c.inverse() * a.T_w_c;  // T_query_candidate
+  ASSERT_GT(angleDeg(truth.so3()), 10.0);
+  EXPECT_LT(angleDeg(found[0].T_query_candidate.so3() * truth.so3().inverse()), 1.0);
+  EXPECT_LT((found[0].T_query_candidate.translation() - truth.translation()).norm(),
+            0.1 * truth.translation().norm());
+
+  // Only key-frames up to max_id are candidates.
+  EXPECT_TRUE(detector.query(gray(b.bgr), orbit.camera, 2).empty());
+}
+
+TEST(LoopDetector, DoesNotMatchAnotherScene) {
+  const test::Orbit here = test::renderOrbit(1, 0.0, 320, 240, 4);
+  const test::Orbit elsewhere = test::renderOrbit(1, 0.0, 320, 240, 9);
+  loop::LoopDetector detector;
+  detector.add(0, gray(here.views[0].bgr), here.views[0].depth_m, here.camera);
+  EXPECT_TRUE(detector.query(gray(elsewhere.views[0].bgr), elsewhere.camera, 10).empty());
+}

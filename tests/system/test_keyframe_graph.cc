@@ -1,0 +1,170 @@
+// The key-frame graph on rendered key-frames around a circle that comes back to its start: an odometry that
+// drifts half a degree per key-frame is pulled back by the loop edge; without view or loop edges the
+// odometry stands; frames are re-placed with their key-frame; a key-frame reported again is not added twice;
+// a bad report is a clear error at finish().
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "cnnslam/system/keyframe_graph.h"
+#include "cnnslam/util/error.h"
+#include "orbit_views.h"
+
+using namespace cnnslam;
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+double angleDeg(const geometry::SO3& r) { return r.log().norm() * 180.0 / kPi; }
+
+// Key-frame poses as a drifting odometry has them: each true relative motion with `drift_deg` of extra yaw.
+std::vector<geometry::SE3> driftedPoses(const test::Orbit& orbit, double drift_deg) {
+  std::vector<geometry::SE3> out{orbit.views[0].T_w_c};
+  const geometry::SE3 drift(geometry::SO3::exp(Eigen::Vector3d(0, drift_deg * kPi / 180.0, 0)), Eigen::Vector3d::Zero());
+  for (std::size_t i = 1; i < orbit.views.size(); ++i)
+    out.push_back(out.back() * (orbit.views[i - 1].T_w_c.inverse() * orbit.views[i].T_w_c) * drift);
+  return out;
+}
+
+publish::KeyframeReport report(const test::Orbit& orbit, const std::vector<geometry::SE3>& poses, int i, bool final) {
+  publish::KeyframeReport r;
+  r.id = i;
+  r.parent_id = i - 1;
+  r.final = final;
+  r.frame_index = i;
+  r.timestamp_s = i;
+  r.T_w_kf = poses[static_cast<std::size_t>(i)];
+  r.depth_m = orbit.views[static_cast<std::size_t>(i)].depth_m;
+  r.depth_var_m2 = r.depth_m.mul(r.depth_m) * 1e-4;  // 1% sigma
+  r.image_bgr = orbit.views[static_cast<std::size_t>(i)].bgr;
+  return r;
+}
+
+// Feeds the key-frames as the odometry reports them: made, one frame tracked at its pose, final.
+void feed(system::KeyframeGraph& graph, const test::Orbit& orbit, const std::vector<geometry::SE3>& poses) {
+  for (int i = 0; i < static_cast<int>(poses.size()); ++i) {
+    graph.onKeyframe(report(orbit, poses, i, false));
+    publish::FrameReport f;
+    f.index = i;
+    f.timestamp_s = i;
+    f.T_w_c = poses[static_cast<std::size_t>(i)];
+    f.tracked = true;
+    f.keyframe_id = i;
+    graph.onFrame(f);
+    graph.onKeyframe(report(orbit, poses, i, true));
+  }
+  graph.finish();
+}
+
+
+const test::Orbit& orbit() {
+  static const test::Orbit o = test::renderOrbit(30, 348.0);  // 12 degrees apart; the last is 12 from the first
+  return o;
+}
+}  // namespace
+
+TEST(KeyframeGraph, LoopClosureRemovesDrift) {
+  const std::vector<geometry::SE3> odometry = driftedPoses(orbit(), 0.5);
+  const geometry::SE3& truth_last = orbit().views.back().T_w_c;
+  const double rotation_before = angleDeg(odometry.back().so3() * truth_last.so3().inverse());
+  const double position_before = (odometry.back().translation() - truth_last.translation()).norm();
+  ASSERT_GT(rotation_before, 10.0);
+
+  system::KeyframeGraphSettings settings;
+  settings.view_candidates = 0;  // the loop alone
+  // Rendered views and exact depth: the loop is measured far better than on CNN depth (the defaults' sigmas).
+  settings.loop_sigma_rotation = 0.01;
+  settings.loop_sigma_translation = 0.02;
+  system::KeyframeGraph graph(orbit().camera, 4, tracking::TrackerSettings{}, tracking::SelectionSettings{}, settings);
+  feed(graph, orbit(), odometry);
+  const system::KeyframeGraphStats stats = graph.stats();
+  EXPECT_EQ(stats.keyframes, 30);
+  EXPECT_EQ(stats.tracking_edges, 29);
+  EXPECT_GE(stats.loop_edges, 1);
+  for (const auto& [older, newer] : stats.loops) EXPECT_GE(newer - older, 20) << "a loop across the circle's ends";
+  const std::map<int, geometry::Sim3> poses = graph.keyframePoses();
+  const geometry::Sim3& last = poses.at(29);
+  const double rotation_after = angleDeg(last.so3() * truth_last.so3().inverse());
+  const double position_after = (last.translation() - truth_last.translation()).norm();
+  EXPECT_LT(rotation_after, 0.3 * rotation_before) << "before " << rotation_before << " deg";
+  EXPECT_LT(position_after, 0.3 * position_before) << "before " << position_before << " m";
+  // Exact depth everywhere: no scale drift to find.
+  for (const auto& [id, S] : poses) EXPECT_NEAR(S.scale(), 1.0, 0.05) << "key-frame " << id;
+
+  // Every frame goes with its key-frame.
+  const data::Trajectory trajectory = graph.trajectory();
+  ASSERT_EQ(trajectory.size(), 30u);
+  EXPECT_LT((trajectory.back().T_w_c.translation() - last.translation()).norm(), 1e-9);
+  EXPECT_LT(angleDeg(trajectory.back().T_w_c.so3() * last.so3().inverse()), 1e-6);
+}
+
+TEST(KeyframeGraph, WithoutViewOrLoopEdgesTheOdometryStands) {
+  const std::vector<geometry::SE3> odometry = driftedPoses(orbit(), 0.0);
+  system::KeyframeGraphSettings settings;
+  settings.view_candidates = 0;
+  settings.loop_closure = false;
+  system::KeyframeGraph graph(orbit().camera, 4, tracking::TrackerSettings{}, tracking::SelectionSettings{}, settings);
+  feed(graph, orbit(), odometry);
+  EXPECT_EQ(graph.stats().optimisations, 0);
+  // The rotations are the odometry's; positions and scales up to the depth ratios of the tracking edges,
+  // which exact depth keeps within a fraction of a percent of 1.
+  double path_m = 0;
+  for (const auto& [id, S] : graph.keyframePoses()) {
+    const geometry::SE3& T = odometry[static_cast<std::size_t>(id)];
+    if (id > 0) path_m += (T.translation() - odometry[static_cast<std::size_t>(id - 1)].translation()).norm();
+    EXPECT_LT(angleDeg(S.so3() * T.so3().inverse()), 1e-6);
+    EXPECT_LT((S.translation() - T.translation()).norm(), 0.01 * path_m + 1e-9);
+    EXPECT_NEAR(S.scale(), 1.0, 0.01);
+  }
+}
+
+TEST(KeyframeGraph, FramesAreReplacedWithTheirKeyframe) {
+  const std::vector<geometry::SE3> odometry = driftedPoses(orbit(), 0.5);
+  system::KeyframeGraph graph(orbit().camera, 4, tracking::TrackerSettings{}, tracking::SelectionSettings{}, {});
+  const geometry::SE3 offset(geometry::SO3::exp(Eigen::Vector3d(0.02, -0.01, 0.03)), Eigen::Vector3d(0.05, 0.01, -0.02));
+  for (int i = 0; i < 30; ++i) {
+    graph.onKeyframe(report(orbit(), odometry, i, false));
+    publish::FrameReport f;
+    f.index = i;
+    f.timestamp_s = i + 0.5;
+    f.T_w_c = odometry[static_cast<std::size_t>(i)] * offset;
+    f.keyframe_id = i;
+    graph.onFrame(f);
+    graph.onKeyframe(report(orbit(), odometry, i, true));
+  }
+  graph.finish();
+  const auto poses = graph.keyframePoses();
+  const data::Trajectory trajectory = graph.trajectory();
+  ASSERT_EQ(trajectory.size(), 30u);
+  for (int i = 0; i < 30; ++i) {
+    const geometry::Sim3& S = poses.at(i);
+    const Eigen::Vector3d expected = S * offset.translation();
+    EXPECT_LT((trajectory[static_cast<std::size_t>(i)].T_w_c.translation() - expected).norm(), 1e-9);
+    EXPECT_DOUBLE_EQ(trajectory[static_cast<std::size_t>(i)].timestamp_s, i + 0.5);
+  }
+}
+
+TEST(KeyframeGraph, AKeyframeReportedAgainIsNotAddedTwice) {
+  const std::vector<geometry::SE3> odometry = driftedPoses(orbit(), 0.0);
+  system::KeyframeGraph graph(orbit().camera, 4, tracking::TrackerSettings{}, tracking::SelectionSettings{}, {});
+  graph.onKeyframe(report(orbit(), odometry, 0, true));
+  graph.onKeyframe(report(orbit(), odometry, 1, true));
+  graph.onKeyframe(report(orbit(), odometry, 0, true));  // active again after a recovery, refined further
+  graph.finish();
+  EXPECT_EQ(graph.stats().keyframes, 2);
+  EXPECT_EQ(graph.stats().tracking_edges, 1);
+  EXPECT_EQ(graph.keyframePoses().size(), 2u);
+}
+
+TEST(KeyframeGraph, AReportOfTheWrongSizeIsAnErrorAtFinish) {
+  const std::vector<geometry::SE3> odometry = driftedPoses(orbit(), 0.0);
+  system::KeyframeGraph graph(orbit().camera, 4, tracking::TrackerSettings{}, tracking::SelectionSettings{}, {});
+  publish::KeyframeReport r = report(orbit(), odometry, 0, true);
+  r.depth_m = cv::Mat(10, 10, CV_32F, cv::Scalar(1.0f));
+  graph.onKeyframe(r);
+  try {
+    graph.finish();
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("key-frame 0"), std::string::npos) << e.what();
+  }
+}
