@@ -24,8 +24,9 @@ TEST(LoopDetector, FindsTheSamePlaceWithItsRelativePose) {
   const auto& a = orbit.views[0];
   const auto& b = orbit.views[1];
   loop::LoopDetector detector;
-  detector.add(3, gray(a.bgr), a.depth_m, orbit.camera);
-  const auto found = detector.query(gray(b.bgr), orbit.camera, 3);
+  detector.add(3, detector.extract(gray(a.bgr), a.depth_m, orbit.camera));
+  const auto query = detector.extract(gray(b.bgr), b.depth_m, orbit.camera);
+  const auto found = detector.query(query, orbit.camera, 3);
   ASSERT_EQ(found.size(), 1u);
   EXPECT_EQ(found[0].id, 3);
   EXPECT_GE(found[0].inliers, 25);
@@ -36,13 +37,14 @@ TEST(LoopDetector, FindsTheSamePlaceWithItsRelativePose) {
             0.1 * truth.translation().norm());
 
   // Only key-frames up to max_id are candidates.
-  EXPECT_TRUE(detector.query(gray(b.bgr), orbit.camera, 2).empty());
+  EXPECT_TRUE(detector.query(query, orbit.camera, 2).empty());
 }
 
 TEST(LoopDetector, DoesNotMatchAnotherScene) {
   const test::Orbit here = test::renderOrbit(1, 0.0, 320, 240, 4);
   const test::Orbit elsewhere = test::renderOrbit(1, 0.0, 320, 240, 9);
   loop::LoopDetector detector;
-  detector.add(0, gray(here.views[0].bgr), here.views[0].depth_m, here.camera);
-  EXPECT_TRUE(detector.query(gray(elsewhere.views[0].bgr), elsewhere.camera, 10).empty());
+  detector.add(0, detector.extract(gray(here.views[0].bgr), here.views[0].depth_m, here.camera));
+  const auto query = detector.extract(gray(elsewhere.views[0].bgr), elsewhere.views[0].depth_m, elsewhere.camera);
+  EXPECT_TRUE(detector.query(query, elsewhere.camera, 10).empty());
 }

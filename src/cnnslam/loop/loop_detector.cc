@@ -9,56 +9,65 @@
 
 namespace cnnslam::loop {
 
-void LoopDetector::features(const cv::Mat& gray8, std::vector<cv::KeyPoint>& keypoints, cv::Mat& descriptors) const {
-  CV_Assert(gray8.type() == CV_8UC1);
-  // A fixed seed-free detector: ORB is deterministic for a given image.
-  cv::Ptr<cv::ORB> orb = cv::ORB::create(settings_.features);
-  orb->detectAndCompute(gray8, cv::noArray(), keypoints, descriptors);
-}
-
-void LoopDetector::add(int id, const cv::Mat& gray8, const cv::Mat& depth, const camera::PinholeCamera& camera) {
-  CV_Assert(depth.type() == CV_32FC1 && depth.size() == gray8.size());
+LoopDetector::Features LoopDetector::extract(const cv::Mat& gray8, const cv::Mat& depth,
+                                             const camera::PinholeCamera& camera) const {
+  CV_Assert(gray8.type() == CV_8UC1 && depth.type() == CV_32FC1 && depth.size() == gray8.size());
   std::vector<cv::KeyPoint> keypoints;
-  Entry e;
-  features(gray8, keypoints, e.descriptors);
+  Features f;
+  // ORB is deterministic for a given image.
+  cv::ORB::create(settings_.features)->detectAndCompute(gray8, cv::noArray(), keypoints, f.descriptors);
   for (const cv::KeyPoint& kp : keypoints) {
-    e.pixels.push_back(kp.pt);
+    f.pixels.push_back(kp.pt);
     const int x = static_cast<int>(std::lround(kp.pt.x)), y = static_cast<int>(std::lround(kp.pt.y));
     float d = 0;
     if (x >= 0 && y >= 0 && x < depth.cols && y < depth.rows) d = depth.at<float>(y, x);
     Eigen::Vector3f X = Eigen::Vector3f::Zero();
     if (d > 0 && std::isfinite(d)) X = camera.unproject(Eigen::Vector2d(kp.pt.x, kp.pt.y), d).cast<float>();
-    e.points.push_back(X);
+    f.points.push_back(X);
   }
-  entries_[id] = std::move(e);
+  return f;
 }
 
-std::vector<LoopCandidate> LoopDetector::query(const cv::Mat& gray8, const camera::PinholeCamera& camera,
+std::vector<LoopCandidate> LoopDetector::query(const Features& query, const camera::PinholeCamera& camera,
                                                int max_id) const {
   std::vector<LoopCandidate> out;
-  std::vector<cv::KeyPoint> keypoints;
-  cv::Mat descriptors;
-  features(gray8, keypoints, descriptors);
-  if (descriptors.rows < settings_.min_matches) return out;
+  if (query.descriptors.rows < settings_.min_matches) return out;
   const cv::Matx33d K(camera.fx(), 0, camera.cx(), 0, camera.fy(), camera.cy(), 0, 0, 1);
   cv::BFMatcher matcher(cv::NORM_HAMMING);
+  struct Matches {
+    int id;
+    std::vector<cv::Point2f> from_candidate, in_query;
+    std::vector<int> train;
+  };
+  std::vector<Matches> matched;
   for (const auto& [id, e] : entries_) {
     if (id > max_id) break;
     if (e.descriptors.rows < settings_.min_matches) continue;
     std::vector<std::vector<cv::DMatch>> knn;
-    matcher.knnMatch(descriptors, e.descriptors, knn, 2);
-    std::vector<cv::Point2f> from_candidate, in_query;
-    std::vector<int> train;
-    for (const auto& m : knn) {
-      if (m.size() < 2 || m[0].distance >= settings_.ratio * m[1].distance) continue;
-      from_candidate.push_back(e.pixels[static_cast<std::size_t>(m[0].trainIdx)]);
-      in_query.push_back(keypoints[static_cast<std::size_t>(m[0].queryIdx)].pt);
-      train.push_back(m[0].trainIdx);
+    matcher.knnMatch(query.descriptors, e.descriptors, knn, 2);
+    Matches m{id, {}, {}, {}};
+    for (const auto& k : knn) {
+      if (k.size() < 2 || k[0].distance >= settings_.ratio * k[1].distance) continue;
+      m.from_candidate.push_back(e.pixels[static_cast<std::size_t>(k[0].trainIdx)]);
+      m.in_query.push_back(query.pixels[static_cast<std::size_t>(k[0].queryIdx)]);
+      m.train.push_back(k[0].trainIdx);
     }
-    if (static_cast<int>(in_query.size()) < settings_.min_matches) continue;
+    if (static_cast<int>(m.in_query.size()) >= settings_.min_matches) matched.push_back(std::move(m));
+  }
+  // The geometric check is the expensive part: only for the key-frames with the most matches.
+  std::stable_sort(matched.begin(), matched.end(),
+                   [](const Matches& a, const Matches& b) { return a.in_query.size() > b.in_query.size(); });
+  if (static_cast<int>(matched.size()) > settings_.max_verified) matched.resize(static_cast<std::size_t>(settings_.max_verified));
+  for (const Matches& m : matched) {
+    const Entry& e = entries_.at(m.id);
+    const int id = m.id;
+    const auto& from_candidate = m.from_candidate;
+    const auto& in_query = m.in_query;
+    const auto& train = m.train;
     // OpenCV's RANSAC uses a fixed-seed generator: the same images give the same answer.
     cv::Mat mask;
-    const cv::Mat E = cv::findEssentialMat(from_candidate, in_query, K, cv::RANSAC, 0.999, settings_.max_epipolar_px, mask);
+    const cv::Mat E = cv::findEssentialMat(from_candidate, in_query, K, cv::RANSAC, 0.999, settings_.max_epipolar_px,
+                                           settings_.ransac_iterations, mask);
     if (E.rows != 3 || E.cols != 3) continue;  // none, or several solutions stacked: ambiguous
     cv::Mat R_cv, t_cv;
     const int inliers = cv::recoverPose(E, from_candidate, in_query, K, R_cv, t_cv, mask);

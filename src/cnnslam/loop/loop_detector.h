@@ -6,6 +6,7 @@
 // depth PnP's rotation is 5-15 degrees off on 7-Scenes revisits, the essential matrix's about 1. The
 // length of the translation then comes from the older key-frame's depth at the inliers (a robust median).
 #include <map>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -22,6 +23,8 @@ struct LoopDetectorSettings {
   int min_matches = 30;            // ratio-test matches with a 3D point before PnP is tried
   int min_inliers = 25;            // PnP inliers for a candidate
   float max_epipolar_px = 1.5f;    // RANSAC threshold of the essential matrix
+  int ransac_iterations = 500;
+  int max_verified = 3;            // key-frames with the most matches that get the geometric check
   int max_candidates = 2;          // best candidates returned per query (by inliers)
 };
 
@@ -35,20 +38,21 @@ class LoopDetector {
  public:
   explicit LoopDetector(LoopDetectorSettings settings = {}) : settings_(settings) {}
 
-  // Adds (or replaces) a key-frame: grey 8-bit image and depth (CV_32F, 0 = unknown), both at `camera`'s size.
-  void add(int id, const cv::Mat& gray8, const cv::Mat& depth, const camera::PinholeCamera& camera);
-  // Candidates among the stored key-frames with id <= max_id for an image (grey 8-bit, `camera`'s size),
-  // best first.
-  std::vector<LoopCandidate> query(const cv::Mat& gray8, const camera::PinholeCamera& camera, int max_id) const;
-  int size() const { return static_cast<int>(entries_.size()); }
-
- private:
-  struct Entry {
+  // A key-frame's features: grey 8-bit image and depth (CV_32F, 0 = unknown), both at `camera`'s size.
+  struct Features {
     cv::Mat descriptors;                  // one row per feature
     std::vector<cv::Point2f> pixels;
     std::vector<Eigen::Vector3f> points;  // in the key-frame's frame and units; z = 0 where no depth
   };
-  void features(const cv::Mat& gray8, std::vector<cv::KeyPoint>& keypoints, cv::Mat& descriptors) const;
+  Features extract(const cv::Mat& gray8, const cv::Mat& depth, const camera::PinholeCamera& camera) const;
+  // Adds (or replaces) a key-frame.
+  void add(int id, Features features) { entries_[id] = std::move(features); }
+  // Candidates among the stored key-frames with id <= max_id for a key-frame's features, best first.
+  std::vector<LoopCandidate> query(const Features& features, const camera::PinholeCamera& camera, int max_id) const;
+  int size() const { return static_cast<int>(entries_.size()); }
+
+ private:
+  using Entry = Features;
   LoopDetectorSettings settings_;
   std::map<int, Entry> entries_;
 };

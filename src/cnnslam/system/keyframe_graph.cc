@@ -127,7 +127,8 @@ double KeyframeGraph::depthRatio(const Node& a, const Node& b, const geometry::S
 }
 
 std::optional<geometry::Sim3> KeyframeGraph::align(const Node& a, const Node& b, const geometry::SE3& T_b_a_init) {
-  const tracking::TrackingResult ab = tracker_.track(a.reference, *b.pyramid, T_b_a_init);
+  const int level = settings_.align_finest_level;
+  const tracking::TrackingResult ab = tracker_.track(a.reference, *b.pyramid, T_b_a_init, 0.0f, 0.0f, 0.0f, level);
   if (!ab.ok) {
     spdlog::debug("align {} -> {}: {} (usable {:.2f}, rms {:.1f})", a.id, b.id, ab.failure, ab.usable_share,
                   ab.residual_rms);
@@ -138,7 +139,7 @@ std::optional<geometry::Sim3> KeyframeGraph::align(const Node& a, const Node& b,
   // The other way, from the first result; b's depth sets the units of that translation.
   geometry::SE3 T_a_b_init = ab.T_cur_ref.inverse();
   T_a_b_init.translation() *= rho_ab;
-  const tracking::TrackingResult ba = tracker_.track(b.reference, *a.pyramid, T_a_b_init);
+  const tracking::TrackingResult ba = tracker_.track(b.reference, *a.pyramid, T_a_b_init, 0.0f, 0.0f, 0.0f, level);
   if (!ba.ok) {
     spdlog::debug("align {} <- {}: {} (usable {:.2f}, rms {:.1f})", a.id, b.id, ba.failure, ba.usable_share,
                   ba.residual_rms);
@@ -207,12 +208,13 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
   node->pyramid = std::make_unique<image::Pyramid>(camera_.width(), camera_.height(), levels_);
   node->pyramid->build(node->gray8);
   node->reference.build(*node->pyramid, camera_, r.depth_m, r.depth_var_m2, selection_);
-  loops_.add(r.id, node->gray8, r.depth_m, camera_);
+  loop::LoopDetector::Features features = loops_.extract(node->gray8, r.depth_m, camera_);
 
   const auto existing = nodes_.find(r.id);
   if (existing != nodes_.end()) {
     // Reported again (it was active once more after a recovery): newer depth, same place in the graph.
     existing->second = std::move(node);
+    loops_.add(r.id, std::move(features));
     return;
   }
   Node& k = *node;
@@ -274,7 +276,7 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
   // Loops: older key-frames that look the same, whatever the graph thinks of where they are.
   std::vector<std::pair<int, int>> new_loops;
   if (settings_.loop_closure && k.id - settings_.loop_min_separation >= 0) {
-    for (const loop::LoopCandidate& c : loops_.query(k.gray8, camera_, k.id - settings_.loop_min_separation)) {
+    for (const loop::LoopCandidate& c : loops_.query(features, camera_, k.id - settings_.loop_min_separation)) {
       if (std::find(linked.begin(), linked.end(), c.id) != linked.end() || !nodes_.count(c.id)) continue;
       ++candidates;
       const Node& j = *nodes_.at(c.id);
@@ -296,6 +298,8 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
       ++loop_edges;
     }
   }
+
+  loops_.add(k.id, std::move(features));
 
   optimize::PoseGraphResult result;
   double optimise_s = 0;

@@ -56,6 +56,7 @@ struct KeyframeGraphSettings {
   // less overlap are normal: its own quality thresholds (the reciprocal check is what rejects).
   float align_min_usable_share = 0.2f;
   float align_max_residual_rms = 45.0f;
+  int align_finest_level = 0;  // pyramid level the key-frame alignments stop at (0: full resolution)
   int queue_capacity = 8;              // key-frames waiting for the worker before the frame thread waits
   optimize::PoseGraphSettings graph;
   loop::LoopDetectorSettings loop;
