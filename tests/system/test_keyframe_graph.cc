@@ -80,7 +80,12 @@ TEST(KeyframeGraph, LoopClosureRemovesDrift) {
   EXPECT_EQ(stats.keyframes, 30);
   EXPECT_EQ(stats.tracking_edges, 29);
   EXPECT_GE(stats.loop_edges, 1);
-  for (const auto& [older, newer] : stats.loops) EXPECT_GE(newer - older, 20) << "a loop across the circle's ends";
+  bool first_found = false;
+  for (const auto& [older, newer] : stats.loops) {
+    EXPECT_GE(newer - older, 20) << "a loop across the circle's ends";
+    first_found = first_found || older == 0;
+  }
+  EXPECT_TRUE(first_found) << "the first key-frame is a loop candidate too";
   const std::map<int, geometry::Sim3> poses = graph.keyframePoses();
   const geometry::Sim3& last = poses.at(29);
   const double rotation_after = angleDeg(last.so3() * truth_last.so3().inverse());

@@ -23,8 +23,8 @@ struct LoopDetectorSettings {
   int min_matches = 30;            // ratio-test matches with a 3D point before PnP is tried
   int min_inliers = 25;            // PnP inliers for a candidate
   float max_epipolar_px = 1.5f;    // RANSAC threshold of the essential matrix
-  int ransac_iterations = 500;
-  int max_verified = 3;            // key-frames with the most matches that get the geometric check
+  int ransac_iterations = 1000;
+  int max_verified = 5;            // key-frames with the most matches that get the geometric check
   int max_candidates = 2;          // best candidates returned per query (by inliers)
 };
 

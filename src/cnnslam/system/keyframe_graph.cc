@@ -230,6 +230,7 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
   }
   if (!parent) {
     graph_.addNode(k.id, geometry::Sim3::fromSE3(k.T_w_kf_odometry), true);  // anchors the gauge
+    loops_.add(k.id, std::move(features));
     return;
   }
   // Tracking edge: the odometry's relative pose, the scale from the depth maps (kept at 1 if they do not overlap).
