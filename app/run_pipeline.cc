@@ -21,6 +21,7 @@
 #include "cnnslam/io/frame_source.h"
 #include "cnnslam/io/trajectory_tum.h"
 #include "cnnslam/io/video_source.h"
+#include "cnnslam/publish/async_sink.h"
 #include "cnnslam/publish/recorder.h"
 #include "cnnslam/system/cnn_depth_source.h"
 #include "cnnslam/system/keyframe_graph.h"
@@ -168,10 +169,13 @@ RunOutcome runPipeline(const RunArgs& args) {
   KeyframeOutputs keyframe_outputs(out / "keyframes", 5000.0, monocular && dataset && dataset->hasDepth());
   publish::SinkList sinks;
   sinks.add(&recorder);
-  sinks.add(&keyframe_outputs);
+  // Writing key-frame maps and fusing (and segmenting) key-frames into the model run off the frame thread.
+  publish::AsyncSink keyframe_writer(keyframe_outputs);
+  sinks.add(&keyframe_writer);
   system::Odometry odometry(source->camera(), settings, *depth_source, sinks);
   ModelOutputs model_outputs(odometry.processingCamera(), segmenter.get());
-  sinks.add(&model_outputs);
+  publish::AsyncSink model_builder(model_outputs);
+  sinks.add(&model_builder);
   std::unique_ptr<system::KeyframeGraph> graph;
   if (!args.no_graph) {
     system::KeyframeGraphSettings graph_settings;
@@ -202,6 +206,8 @@ RunOutcome runPipeline(const RunArgs& args) {
       std::optional<data::Frame> frame = source->next();
       if (!frame) break;
       odometry.process(*frame);
+      keyframe_writer.check();  // a full disk, say: stop now rather than at the end
+      model_builder.check();
       progress.update(static_cast<size_t>(odometry.stats().frames), odometry.stats().keyframes,
                       odometry.stats().lost_frames);
     }
@@ -218,6 +224,14 @@ RunOutcome runPipeline(const RunArgs& args) {
     }
   }
   std::signal(SIGINT, previous);
+  for (publish::AsyncSink* worker : {&keyframe_writer, &model_builder}) {
+    try {
+      worker->flush();
+    } catch (const std::exception& e) {
+      spdlog::error("{}", e.what());
+      if (ended == "completed" || ended == "interrupted") ended = std::string("error: ") + e.what();
+    }
+  }
   progress.finish();
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 

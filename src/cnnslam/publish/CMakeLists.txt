@@ -1,1 +1,1 @@
-cnnslam_module(publish DEPS cnnslam_data cnnslam_geometry ${OpenCV_LIBS})
+cnnslam_module(publish SOURCES async_sink.cc DEPS cnnslam_data cnnslam_geometry cnnslam_util ${OpenCV_LIBS} Threads::Threads)
