@@ -36,6 +36,12 @@ find_package(Threads REQUIRED)
 # Each folder under src/cnnslam is one module (an object library); together they form the
 # library `cnnslam`. Tests link only the modules they exercise, so one module builds alone.
 include(cmake/modules.cmake)
+if(CNNSLAM_TSAN)
+  # TBB's and OpenCV's parallel loops on the calling thread in sanitizer builds (see the file); an object
+  # library, so its static initialiser is linked into the program and every test.
+  add_library(cnnslam_tsan_serial OBJECT cmake/tsan_serial_libraries.cc)
+  target_link_libraries(cnnslam_tsan_serial PUBLIC TBB::tbb ${OpenCV_LIBS})
+endif()
 add_subdirectory(src/cnnslam)
 add_subdirectory(app)
 

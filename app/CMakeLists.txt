@@ -2,3 +2,6 @@ add_executable(cnnslam_cli main.cc cmd_synth.cc cmd_eval.cc cmd_info.cc cmd_demo
 set_target_properties(cnnslam_cli PROPERTIES OUTPUT_NAME cnnslam)
 target_include_directories(cnnslam_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cnnslam_cli PRIVATE cnnslam CLI11::CLI11 spdlog::spdlog)
+if(CNNSLAM_TSAN)
+  target_link_libraries(cnnslam_cli PRIVATE cnnslam_tsan_serial $<TARGET_OBJECTS:cnnslam_tsan_serial>)
+endif()

@@ -3,6 +3,9 @@ add_library(cnnslam_test_support STATIC support/test_support.cc)
 target_include_directories(cnnslam_test_support PUBLIC support)
 target_link_libraries(cnnslam_test_support PUBLIC GTest::gtest)
 target_compile_definitions(cnnslam_test_support PRIVATE CNNSLAM_BIN_DEFAULT="${PROJECT_BINARY_DIR}/app/cnnslam")
+if(CNNSLAM_TSAN)
+  target_link_libraries(cnnslam_test_support PUBLIC cnnslam_tsan_serial $<TARGET_OBJECTS:cnnslam_tsan_serial>)
+endif()
 
 # Tests mirror src/cnnslam: one folder a module.
 foreach(dir util geometry camera image data io synth cnn eval depth tracking publish map optimize loop system app)

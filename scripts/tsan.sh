@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# ThreadSanitizer run of what starts threads of its own: the asynchronous sink, the key-frame graph's worker,
+# the background key-frame depth and the asynchronous predictor (their tests), and one whole `run --async`
+# with every thread (network in the background, pose-graph worker, output writers). The slowest tests
+# (seconds each, a minute under TSan) are left to the whole run, which goes through the same code.
+#   bash scripts/tsan.sh [BUILD_DIR]   (default build-tsan/; needs scripts/setup.sh's packages)
+# TBB's and OpenCV's own parallel loops run on the calling thread in this build (cmake/tsan_serial_libraries.cc);
+# .ci/tsan.supp lists the library reports that are not this project's.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build=${1:-build-tsan}
+cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCNNSLAM_TSAN=ON -DCNNSLAM_BUILD_BENCH=OFF > /dev/null
+cmake --build "$build" -j"$(nproc)" --target test_publish test_system test_cnn cnnslam_cli | tail -1
+export TSAN_OPTIONS="halt_on_error=1 exitcode=66 suppressions=$PWD/.ci/tsan.supp"
+"$build/tests/publish/test_publish"
+"$build/tests/cnn/test_cnn" --gtest_filter='AsyncPredictor.*'
+"$build/tests/system/test_system" \
+  --gtest_filter='KeyframeGraph.*-KeyframeGraph.LoopClosureRemovesDrift:Monocular.DestroyedWithAPredictionRunning'
+work=$(mktemp -d /tmp/cnnslam_tsan.XXXXXX)
+trap 'rm -rf "$work"' EXIT
+# The sequence is written by the normal build if there is one (GDAL's TIFF writer is slow under TSan).
+synth="$build/app/cnnslam"
+[ -x build/app/cnnslam ] && synth=build/app/cnnslam
+"$synth" synth --frames 90 --width 320 --height 240 --seed 3 --out "$work/syn" > /dev/null
+"$build/app/cnnslam" run --no-progress --async --depth-source simulated --dataset "$work/syn" --out "$work/out" \
+  > "$work/log" 2>&1 || { cat "$work/log"; echo "tsan: the pipeline run failed"; exit 1; }
+echo "tsan: no reports"
