@@ -435,8 +435,8 @@ RunOutcome runPipeline(const RunArgs& args) {
     run["evaluation_error"] = e.what();
   }
   util::writeTextAtomic(out / "run.json", run.dump(2) + "\n");
-  std::printf("  wrote %s/{trajectory.txt, keyframes.txt, keyframes/, map.ply%s, run.json%s}\n", out.string().c_str(),
-              run.contains("global_model") && run["global_model"].contains("semantic") ? ", map_semantic.ply" : "",
+  std::printf("  wrote %s/{trajectory.txt%s, keyframes.txt, keyframes/, map.ply%s, run.json%s}\n", out.string().c_str(),
+              graph ? ", trajectory_odometry.txt" : "", run.contains("global_model") && run["global_model"].contains("semantic") ? ", map_semantic.ply" : "",
               wrote_eval ? ", eval.json, trajectory.svg" : "");
   if (ended != "completed" && ended != "interrupted") throw Error("run ended early: " + ended.substr(7));
   return outcome;
