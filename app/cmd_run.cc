@@ -53,10 +53,10 @@ void registerRun(CLI::App& root) {
                 "Start at the first frame's ground-truth pose, so that ATE without alignment measures drift");
   cmd->add_flag("--no-progress", args->no_progress, "No progress bar");
   auto* seq = cmd->add_flag("--sequential", args->sequential,
-                             "Run the depth network in the frame loop: identical results run to run (the default, "
-                             "except for live cameras)");
+                             "Run the depth network in the frame loop: identical results run to run (for evaluation "
+                             "and tests)");
   cmd->add_flag("--async", args->async,
-                "Run the depth network in the background while frames are tracked (the default for live cameras)")
+                "Run the depth network in the background while frames are tracked (the default)")
       ->excludes(seq);
 
   cmd->callback([args] { runPipeline(*args); });

@@ -140,6 +140,9 @@ RunOutcome runPipeline(const RunArgs& args) {
     depth_source = std::make_unique<system::SensorDepthSource>();
   }
   const bool monocular = mode != "sensor";
+  // Depth in metres: the sensor, a metric network, and the simulated one (the truth degraded); else the map
+  // has a scale of its own that may drift.
+  const bool metric_map = !monocular || mode == "simulated" || (network && network->card().isMetric());
   std::unique_ptr<cnn::OnnxSegmenter> segmenter;
   if (!args.semantic_model.empty()) {
     cnn::OnnxOptions seg_options;
@@ -160,7 +163,8 @@ RunOutcome runPipeline(const RunArgs& args) {
   settings.height = args.height;
   settings.pyramid_levels = args.levels;
   settings.keyframes = args.keyframes;
-  const bool async = args.async || (args.camera >= 0 && !args.sequential);
+  // The paper's threads by default; --sequential for identical results run to run.
+  const bool async = !args.sequential;
   settings.async_keyframes = async;
   // Refinement only where key-frame depth is an estimate: sensor depth is already better than stereo.
   settings.refinement.enabled = monocular && !args.no_refine;
@@ -170,17 +174,17 @@ RunOutcome runPipeline(const RunArgs& args) {
   publish::SinkList sinks;
   sinks.add(&recorder);
   // Writing key-frame maps and fusing (and segmenting) key-frames into the model run off the frame thread.
-  publish::AsyncSink keyframe_writer(keyframe_outputs);
+  publish::AsyncSink keyframe_writer(keyframe_outputs, "key-frame maps");
   sinks.add(&keyframe_writer);
   system::Odometry odometry(source->camera(), settings, *depth_source, sinks);
   ModelOutputs model_outputs(odometry.processingCamera(), segmenter.get());
-  publish::AsyncSink model_builder(model_outputs);
+  publish::AsyncSink model_builder(model_outputs, "global model");
   sinks.add(&model_builder);
   std::unique_ptr<system::KeyframeGraph> graph;
   if (!args.no_graph) {
     system::KeyframeGraphSettings graph_settings;
     // A relative network's map can drift in scale; metric depth (a metric network, the sensor) cannot.
-    graph_settings.optimise_scale = monocular && !(network && network->card().isMetric());
+    graph_settings.optimise_scale = !metric_map;
     graph_settings.loop_closure = !args.no_loops;
     graph = std::make_unique<system::KeyframeGraph>(odometry.processingCamera(), settings.pyramid_levels,
                                                     settings.tracker, settings.selection, graph_settings);
@@ -232,6 +236,15 @@ RunOutcome runPipeline(const RunArgs& args) {
       if (ended == "completed" || ended == "interrupted") ended = std::string("error: ") + e.what();
     }
   }
+  // The graph's last key-frames are part of the run's time.
+  std::string graph_error;
+  if (graph) {
+    try {
+      graph->finish();
+    } catch (const std::exception& e) {
+      graph_error = e.what();
+    }
+  }
   progress.finish();
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
@@ -239,9 +252,10 @@ RunOutcome runPipeline(const RunArgs& args) {
   // failed, the odometry's trajectory stands, and run.json says so.
   data::Trajectory trajectory = recorder.trajectory, keyframe_poses = recorder.keyframes;
   nlohmann::json graph_json;
+  bool graph_used = false;
   if (graph) {
     try {
-      graph->finish();
+      if (!graph_error.empty()) throw Error(graph_error);
       trajectory = graph->trajectory();
       keyframe_poses = graph->keyframeTrajectory();
       const std::map<int, geometry::Sim3> poses = graph->keyframePoses();
@@ -262,9 +276,10 @@ RunOutcome runPipeline(const RunArgs& args) {
                     {"worker_s", gs.work_s},
                     {"optimise_s", gs.optimise_s},
                     {"loops", gs.loops},
-                    {"scale_optimised", monocular && !(network && network->card().isMetric())}};
+                    {"scale_optimised", !metric_map}};
       spdlog::info("pose graph: {} key-frames, {} view edges, {} loop edges ({} rejected by the optimiser)",
                    gs.keyframes, gs.view_edges, gs.loop_edges, gs.rejected_edges);
+      graph_used = true;
     } catch (const std::exception& e) {
       spdlog::error("{}; the trajectory is the odometry's", e.what());
       graph_json = {{"error", e.what()}};
@@ -272,7 +287,8 @@ RunOutcome runPipeline(const RunArgs& args) {
   }
   const auto& stats = odometry.stats();
   io::writeTrajectoryTum(out / "trajectory.txt", trajectory,
-                         graph ? "cnnslam trajectory, every frame, after the pose graph" : "cnnslam trajectory, every frame");
+                         graph_used ? "cnnslam trajectory, every frame, after the pose graph"
+                                    : "cnnslam trajectory, every frame (the odometry's)");
   if (graph)
     io::writeTrajectoryTum(out / "trajectory_odometry.txt", recorder.trajectory,
                            "cnnslam odometry trajectory, every frame, before the pose graph");
@@ -407,7 +423,7 @@ RunOutcome runPipeline(const RunArgs& args) {
       // scale, one number for the whole run.
       if (monocular && dataset->hasDepth()) {
         double map_to_metric = 1.0;
-        if (network && !network->card().isMetric())
+        if (!metric_map)
           for (const auto& r : results)
             if (r.alignment == eval::Alignment::Sim3) map_to_metric = r.transform.scale;
         // The dataset's depth at every key-frame, read once for both evaluations.

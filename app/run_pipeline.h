@@ -26,10 +26,11 @@ struct RunArgs {
   std::string semantic_model;
   int camera = -1, max_frames = -1, width = 320, height = 240, levels = 4;
   bool no_progress = false;
-  // Where the depth network runs: in the frame loop (deterministic: identical results run to run) or in the
-  // background while frames are tracked (the paper's threads; results depend on timing). Default: in the
-  // background for live cameras only, whose frames do not wait; in the loop for datasets and video files
-  // (on 7-Scenes the background mode's key-frame lag costs accuracy: ATE Sim(3) 0.43 m vs 0.24 m).
+  // Where the depth network runs: in the background while frames are tracked (the paper's threads, the
+  // default; results may depend on timing, though a dataset read faster than real time waits for each
+  // key-frame's depth after a few frames, which makes them repeat in practice) or in the frame loop
+  // (`sequential`: identical results run to run, for evaluation and tests). `async` is the default, kept
+  // for scripts that name it.
   bool sequential = false, async = false;
   bool anchor_to_gt = false;  // place the first frame at its ground-truth pose (evaluation convenience)
   tracking::KeyframePolicy keyframes;

@@ -24,4 +24,13 @@ synth="$build/app/cnnslam"
 "$synth" synth --frames 90 --width 320 --height 240 --seed 3 --out "$work/syn" > /dev/null
 "$build/app/cnnslam" run --no-progress --async --depth-source simulated --dataset "$work/syn" --out "$work/out" \
   > "$work/log" 2>&1 || { cat "$work/log"; echo "tsan: the pipeline run failed"; exit 1; }
+# The simulated network is fast, so it runs in the frame loop; the real one runs on its own thread.
+shared=${CNNSLAM_SHARED_DIR:-../shared}
+if [ -f "$shared/models/pydnet-matterport/pydnet_matterport_640x448.onnx" ] && [ -d "$shared/data/7scenes-redkitchen-a" ]; then
+  "$build/app/cnnslam" run --no-progress --async --depth-source cnn --max-frames 45 \
+    --dataset "$shared/data/7scenes-redkitchen-a" --out "$work/out_cnn" > "$work/log" 2>&1 \
+    || { cat "$work/log"; echo "tsan: the pipeline run with the network failed"; exit 1; }
+else
+  echo "tsan: ../shared has no PyDNet or 7-Scenes: the run with the network in the background is skipped"
+fi
 echo "tsan: no reports"

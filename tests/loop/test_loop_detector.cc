@@ -39,6 +39,14 @@ TEST(LoopDetector, FindsTheSamePlaceWithItsRelativePose) {
 
   // Only key-frames up to max_id are candidates.
   EXPECT_TRUE(detector.query(query, orbit.camera, 2).empty());
+
+  // The translation is in the candidate's units: its depth twice as large, the translation twice as long.
+  loop::LoopDetector doubled;
+  doubled.add(3, doubled.extract(gray(a.bgr), a.depth_m * 2.0, orbit.camera));
+  const auto found2 = doubled.query(query, orbit.camera, 3);
+  ASSERT_EQ(found2.size(), 1u);
+  EXPECT_LT((found2[0].T_query_candidate.translation() - 2.0 * truth.translation()).norm(),
+            0.4 * truth.translation().norm());
 }
 
 TEST(LoopDetector, DoesNotMatchAnotherScene) {

@@ -47,7 +47,7 @@ TEST(AsyncSink, DeliversEveryReportInOrderOnOneOtherThread) {
   log.delay_ms = 1;  // slower than the producer: the small queue fills and the producer waits
   std::vector<int> expected;
   {
-    publish::AsyncSink sink(log, 4);
+    publish::AsyncSink sink(log, "log", 4);
     for (int i = 0; i < 200; ++i) {
       sink.onFrame(frame(i));
       expected.push_back(i);
@@ -69,13 +69,13 @@ TEST(AsyncSink, DeliversEveryReportInOrderOnOneOtherThread) {
 TEST(AsyncSink, AFailingSinkIsReportedByFlush) {
   Log log;
   log.fail_on = 2;
-  publish::AsyncSink sink(log, 8);
+  publish::AsyncSink sink(log, "model writer", 8);
   for (int k = 0; k < 5; ++k) sink.onKeyframe(keyframe(k));
   try {
     sink.flush();
     FAIL() << "no error";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("model write failed"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("model writer: model write failed"), std::string::npos) << e.what();
   }
   sink.onFrame(frame(7));  // does not block or reach the failed sink
   EXPECT_THROW(sink.flush(), Error);
@@ -86,7 +86,7 @@ TEST(AsyncSink, DestroyingItFinishesWhatIsQueued) {
   Log log;
   log.delay_ms = 2;
   {
-    publish::AsyncSink sink(log, 64);
+    publish::AsyncSink sink(log, "log", 64);
     for (int k = 0; k < 20; ++k) sink.onKeyframe(keyframe(k));
   }
   EXPECT_EQ(log.events.size(), 20u);

@@ -109,7 +109,6 @@ TEST(KeyframeGraph, WithoutViewOrLoopEdgesTheOdometryStands) {
   settings.loop_closure = false;
   system::KeyframeGraph graph(orbit().camera, 4, tracking::TrackerSettings{}, tracking::SelectionSettings{}, settings);
   feed(graph, orbit(), odometry);
-  EXPECT_EQ(graph.stats().optimisations, 0);
   // The rotations are the odometry's; positions and scales up to the depth ratios of the tracking edges,
   // which exact depth keeps within a fraction of a percent of 1.
   double path_m = 0;
@@ -120,6 +119,52 @@ TEST(KeyframeGraph, WithoutViewOrLoopEdgesTheOdometryStands) {
     EXPECT_LT((S.translation() - T.translation()).norm(), 0.01 * path_m + 1e-9);
     EXPECT_NEAR(S.scale(), 1.0, 0.01);
   }
+}
+
+TEST(KeyframeGraph, AScaleJumpIsMeasuredAndUndone) {
+  // From key-frame 15 on, the map is 1.5 times too large, as a relative network's can become: its depth maps,
+  // and the odometry's translations measured against them (from key-frame 15 to 16 on).
+  constexpr double kJump = 1.5;
+  const test::Orbit& truth = orbit();
+  test::Orbit scaled = truth;
+  std::vector<geometry::SE3> odometry{truth.views[0].T_w_c};
+  for (std::size_t i = 1; i < truth.views.size(); ++i) {
+    geometry::SE3 rel = truth.views[i - 1].T_w_c.inverse() * truth.views[i].T_w_c;
+    if (i > 15) rel.translation() *= kJump;
+    odometry.push_back(odometry.back() * rel);
+    if (i >= 15) scaled.views[i].depth_m = truth.views[i].depth_m * kJump;
+  }
+  system::KeyframeGraphSettings settings;
+  settings.view_candidates = 0;
+  settings.loop_closure = false;  // the tracking edges' depth ratios alone
+  system::KeyframeGraph graph(truth.camera, 4, tracking::TrackerSettings{}, tracking::SelectionSettings{}, settings);
+  // A frame at key-frame 20, 5 cm (true) in front of it: 7.5 cm in that key-frame's units.
+  const geometry::SE3 offset_true(geometry::SO3(), Eigen::Vector3d(0, 0, 0.05));
+  geometry::SE3 offset_kf = offset_true;
+  offset_kf.translation() *= kJump;
+  for (int i = 0; i < static_cast<int>(odometry.size()); ++i) {
+    graph.onKeyframe(report(scaled, odometry, i, false));
+    publish::FrameReport f;
+    f.index = i;
+    f.timestamp_s = i;
+    f.T_w_c = odometry[static_cast<std::size_t>(i)] * (i == 20 ? offset_kf : geometry::SE3());
+    f.keyframe_id = i;
+    graph.onFrame(f);
+    graph.onKeyframe(report(scaled, odometry, i, true));
+  }
+  graph.finish();
+  const auto poses = graph.keyframePoses();
+  for (const auto& [id, S] : poses) {
+    EXPECT_NEAR(S.scale(), id >= 15 ? 1.0 / kJump : 1.0, 0.02) << "key-frame " << id;
+    // Back at the true positions (the odometry is up to half the path off).
+    EXPECT_LT((S.translation() - truth.views[static_cast<std::size_t>(id)].T_w_c.translation()).norm(), 0.03)
+        << "key-frame " << id;
+  }
+  const double odometry_error = (odometry[29].translation() - truth.views[29].T_w_c.translation()).norm();
+  EXPECT_GT(odometry_error, 0.3);
+  // The frame comes back to its true place: its offset is scaled with its key-frame.
+  const geometry::SE3 frame_truth = truth.views[20].T_w_c * offset_true;
+  EXPECT_LT((graph.trajectory()[20].T_w_c.translation() - frame_truth.translation()).norm(), 0.03);
 }
 
 TEST(KeyframeGraph, FramesAreReplacedWithTheirKeyframe) {
@@ -171,5 +216,6 @@ TEST(KeyframeGraph, AReportOfTheWrongSizeIsAnErrorAtFinish) {
     FAIL() << "no error";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("key-frame 0"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("its depth 10x10"), std::string::npos) << e.what();
   }
 }

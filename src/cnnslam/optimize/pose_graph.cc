@@ -143,6 +143,8 @@ PoseGraphResult PoseGraph::optimise(const PoseGraphSettings& settings) {
     ++result.rejected_edges;
     nodes_ = initial;
   }
+  // A failed solve leaves the poses as they were, not at its last iterate.
+  if (!result.usable) nodes_ = initial;
   // A rejected edge stays out: the next optimisation starts from a solution that already disagrees with it.
   if (result.usable && result.rejected_edges > 0) {
     std::vector<PoseGraphEdge> kept;

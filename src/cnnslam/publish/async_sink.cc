@@ -4,10 +4,12 @@
 
 #include "cnnslam/util/error.h"
 
+#include <utility>
+
 namespace cnnslam::publish {
 
-AsyncSink::AsyncSink(OutputSink& inner, int capacity)
-    : inner_(inner), capacity_(capacity < 1 ? 1 : capacity), worker_([this] { run(); }) {}
+AsyncSink::AsyncSink(OutputSink& inner, std::string name, int capacity)
+    : inner_(inner), name_(std::move(name)), capacity_(capacity < 1 ? 1 : capacity), worker_([this] { run(); }) {}
 
 AsyncSink::~AsyncSink() {
   {
@@ -58,7 +60,9 @@ void AsyncSink::run() {
       if (const auto* f = std::get_if<FrameReport>(&item)) inner_.onFrame(*f);
       else inner_.onKeyframe(std::get<KeyframeReport>(item));
     } catch (const std::exception& e) {
-      failure = e.what();
+      failure = name_ + ": " + e.what();
+    } catch (...) {
+      failure = name_ + ": unknown exception";
     }
     {
       std::lock_guard<std::mutex> lock(mutex_);

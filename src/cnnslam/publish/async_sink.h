@@ -18,7 +18,8 @@ class AsyncSink : public OutputSink {
  public:
   // `capacity`: reports waiting before the frame thread waits (a frame report is small; key-frame reports
   // share their images).
-  explicit AsyncSink(OutputSink& inner, int capacity = 256);
+  // `name` prefixes its error messages (which sink failed).
+  AsyncSink(OutputSink& inner, std::string name, int capacity = 256);
   ~AsyncSink() override;  // finishes what is queued
   AsyncSink(const AsyncSink&) = delete;
   AsyncSink& operator=(const AsyncSink&) = delete;
@@ -26,7 +27,7 @@ class AsyncSink : public OutputSink {
   void onFrame(const FrameReport& r) override { push(r); }
   void onKeyframe(const KeyframeReport& r) override { push(r); }
   // Waits until the wrapped sink has seen every report. If the sink threw, the reports after that one
-  // were dropped, and this throws cnnslam::Error with its message.
+  // were dropped, and this throws cnnslam::Error with its name and message.
   void flush();
   // Throws as flush() does if the sink has failed, without waiting.
   void check();
@@ -37,6 +38,7 @@ class AsyncSink : public OutputSink {
   void run();
 
   OutputSink& inner_;
+  std::string name_;
   int capacity_;
   std::mutex mutex_;
   std::condition_variable wake_, done_;

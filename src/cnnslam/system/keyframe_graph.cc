@@ -33,7 +33,13 @@ KeyframeGraph::KeyframeGraph(const camera::PinholeCamera& camera, int pyramid_le
       selection_(selection),
       settings_(settings),
       loops_(settings.loop),
-      worker_([this] { run(); }) {}
+      worker_() {
+  // Checked before the worker starts: a bad setting is an error here, not a hang or a crash later.
+  if (settings_.queue_capacity < 1) throw Error("key-frame graph: queue_capacity must be at least 1");
+  if (settings_.view_candidates < 0) throw Error("key-frame graph: view_candidates must not be negative");
+  if (levels_ < 1) throw Error("key-frame graph: pyramid_levels must be at least 1");
+  worker_ = std::thread([this] { run(); });
+}
 
 KeyframeGraph::~KeyframeGraph() {
   {
@@ -63,6 +69,7 @@ void KeyframeGraph::onKeyframe(const publish::KeyframeReport& r) {
   if (!error_.empty() || stop_) return;
   // Bounded: a worker that falls behind slows the frames down rather than growing without end.
   done_.wait(lock, [&] { return static_cast<int>(queue_.size()) < settings_.queue_capacity || !error_.empty(); });
+  if (!error_.empty()) return;  // the worker failed: finish() reports it
   queue_.push_back(r);  // the maps are the odometry's copies (or no longer written): shared, not copied again
   lock.unlock();
   wake_.notify_one();
@@ -91,13 +98,15 @@ void KeyframeGraph::run() {
       process(r);
     } catch (const std::exception& e) {
       failure = "key-frame " + std::to_string(r.id) + ": " + e.what();
+    } catch (...) {
+      failure = "key-frame " + std::to_string(r.id) + ": unknown exception";
     }
     {
       std::lock_guard<std::mutex> lock(mutex_);
       stats_.work_s += seconds(t0);
       busy_ = false;
-      if (!failure.empty()) {
-        error_ = failure;
+      if (!failure.empty() && error_.empty()) {
+        error_ = failure;  // the first failure is the one reported
         queue_.clear();
       }
     }
@@ -204,7 +213,9 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
   if (node->gray8.cols != camera_.width() || node->gray8.rows != camera_.height() ||
       r.depth_m.size() != node->gray8.size())
     throw Error("its image is " + std::to_string(node->gray8.cols) + "x" + std::to_string(node->gray8.rows) +
-                ", the processing camera " + std::to_string(camera_.width()) + "x" + std::to_string(camera_.height()));
+                " and its depth " + std::to_string(r.depth_m.cols) + "x" + std::to_string(r.depth_m.rows) +
+                "; the processing camera is " + std::to_string(camera_.width()) + "x" +
+                std::to_string(camera_.height()));
   node->pyramid = std::make_unique<image::Pyramid>(camera_.width(), camera_.height(), levels_);
   node->pyramid->build(node->gray8);
   node->reference.build(*node->pyramid, camera_, r.depth_m, r.depth_var_m2, selection_);

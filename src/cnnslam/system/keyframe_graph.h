@@ -75,7 +75,8 @@ struct KeyframeGraphStats {
 
 class KeyframeGraph : public publish::OutputSink {
  public:
-  // `camera` is the processing camera; tracker and selection settings as the odometry's.
+  // `camera` is the processing camera; tracker and selection settings as the odometry's. Throws
+  // cnnslam::Error for settings it cannot work with.
   KeyframeGraph(const camera::PinholeCamera& camera, int pyramid_levels, tracking::TrackerSettings tracker,
                 tracking::SelectionSettings selection, KeyframeGraphSettings settings = {});
   ~KeyframeGraph() override;
