@@ -3,7 +3,7 @@
 #   bash bench/system/bench_monocular.sh [BUILD_DIR]   (default build/)
 # 1. 7-Scenes redkitchen frames 0-599 with PyDNet: the full system and each ablation (--no-loops: the pose
 #    graph without loop closure; --no-graph: the odometry alone; --no-refine, --no-propagation,
-#    --no-uncertainty), and the network in the background (--async): ATE (none / SE3 / Sim3, metres; the unaligned figure uses the card's
+#    --no-uncertainty), and the network in the frame loop (--sequential; the default runs it in the background): ATE (none / SE3 / Sim3, metres; the unaligned figure uses the card's
 #    nominal scale at the first key-frame and the first ground-truth pose), key-frame depth within 10% of the
 #    Kinect (network vs final, at the run's Sim(3) scale and at each key-frame's median scale), fps, lost frames.
 # 2. Rendered sequences (seeds 3, 8, 11; textured, texture-less and pure rotation) with the simulated network:
@@ -47,7 +47,7 @@ seq="$shared/data/7scenes-redkitchen-a"
 if [ -d "$seq" ] && [ -f "$shared/models/pydnet-matterport/pydnet_matterport_640x448.onnx" ]; then
   echo "== 7-Scenes redkitchen frames 0-599, monocular, PyDNet (2 CPU threads for the network)"
   header
-  for flags in "" "--no-loops" "--no-graph" "--no-refine" "--no-propagation" "--no-uncertainty" "--async"; do
+  for flags in "" "--sequential" "--no-loops" "--no-graph" "--no-refine" "--no-propagation" "--no-uncertainty"; do
     "$cli" run --no-progress --depth-source cnn --anchor-to-gt --dataset "$seq" --out "$work/7s" $flags > "$work/log" 2>&1 \
       || { tail -3 "$work/log"; exit 1; }
     row "pydnet ${flags:-(full system)}" "$work/7s"
