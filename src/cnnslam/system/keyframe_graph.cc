@@ -135,41 +135,49 @@ double KeyframeGraph::depthRatio(const Node& a, const Node& b, const geometry::S
   return *mid;
 }
 
-std::optional<geometry::Sim3> KeyframeGraph::align(const Node& a, const Node& b, const geometry::SE3& T_b_a_init) {
-  const int level = settings_.align_finest_level;
-  const tracking::TrackingResult ab = tracker_.track(a.reference, *b.pyramid, T_b_a_init, 0.0f, 0.0f, 0.0f, level);
-  if (!ab.ok) {
-    spdlog::debug("align {} -> {}: {} (usable {:.2f}, rms {:.1f})", a.id, b.id, ab.failure, ab.usable_share,
-                  ab.residual_rms);
+std::optional<geometry::SE3> KeyframeGraph::trackKeyframe(const Node& ref, const Node& cur,
+                                                          const geometry::SE3& T_cur_ref_init) {
+  const tracking::TrackingResult r =
+      tracker_.track(ref.reference, *cur.pyramid, T_cur_ref_init, 0.0f, 0.0f, 0.0f, settings_.align_finest_level);
+  if (!r.ok) {
+    spdlog::debug("align {} -> {}: {} (usable {:.2f}, rms {:.1f})", ref.id, cur.id, r.failure, r.usable_share,
+                  r.residual_rms);
     return std::nullopt;
   }
-  const double rho_ab = depthRatio(a, b, ab.T_cur_ref);  // b's units per a's
+  return r.T_cur_ref;
+}
+
+std::optional<geometry::Sim3> KeyframeGraph::similarity(const geometry::SE3& T_b_a, double rho_ab,
+                                                        double rho_ba) const {
+  if (std::abs(std::log(rho_ab) + std::log(rho_ba)) > settings_.max_log_scale_inconsistency) return std::nullopt;
+  const double log_rho = 0.5 * (std::log(rho_ab) - std::log(rho_ba));
+  // S_a_b maps b's points (b's units) into a: scale them to a's units (1 / rho), then the rigid motion.
+  return geometry::Sim3::fromSE3(T_b_a.inverse(), std::exp(-log_rho));
+}
+
+std::optional<geometry::Sim3> KeyframeGraph::align(const Node& a, const Node& b, const geometry::SE3& T_b_a_init) {
+  const std::optional<geometry::SE3> T_b_a = trackKeyframe(a, b, T_b_a_init);
+  if (!T_b_a) return std::nullopt;
+  const double rho_ab = depthRatio(a, b, *T_b_a);  // b's units per a's
   if (!(rho_ab > 0)) return std::nullopt;
   // The other way, from the first result; b's depth sets the units of that translation.
-  geometry::SE3 T_a_b_init = ab.T_cur_ref.inverse();
+  geometry::SE3 T_a_b_init = T_b_a->inverse();
   T_a_b_init.translation() *= rho_ab;
-  const tracking::TrackingResult ba = tracker_.track(b.reference, *a.pyramid, T_a_b_init, 0.0f, 0.0f, 0.0f, level);
-  if (!ba.ok) {
-    spdlog::debug("align {} <- {}: {} (usable {:.2f}, rms {:.1f})", a.id, b.id, ba.failure, ba.usable_share,
-                  ba.residual_rms);
-    return std::nullopt;
-  }
-  const double rho_ba = depthRatio(b, a, ba.T_cur_ref);  // a's units per b's
+  const std::optional<geometry::SE3> T_a_b_measured = trackKeyframe(b, a, T_a_b_init);
+  if (!T_a_b_measured) return std::nullopt;
+  const double rho_ba = depthRatio(b, a, *T_a_b_measured);  // a's units per b's
   if (!(rho_ba > 0)) return std::nullopt;
   // Both directions in a's units: their composition should be the identity.
-  geometry::SE3 T_a_b = ba.T_cur_ref;
+  geometry::SE3 T_a_b = *T_a_b_measured;
   T_a_b.translation() /= rho_ab;
-  const geometry::SE3 loop = ab.T_cur_ref * T_a_b;
+  const geometry::SE3 loop = *T_b_a * T_a_b;
   const double depth = std::max(1e-6, a.reference.meanDepth());
   spdlog::debug("align {} <-> {}: reciprocal {:.3f} of depth, {:.2f} deg, log scale {:.3f}; rho {:.3f}", a.id, b.id,
                 loop.translation().norm() / depth, angleDeg(loop.so3()), std::log(rho_ab) + std::log(rho_ba), rho_ab);
   if (loop.translation().norm() / depth > settings_.view_max_reciprocal_translation ||
-      angleDeg(loop.so3()) > settings_.view_max_reciprocal_rotation_deg ||
-      std::abs(std::log(rho_ab) + std::log(rho_ba)) > settings_.max_log_scale_inconsistency)
+      angleDeg(loop.so3()) > settings_.view_max_reciprocal_rotation_deg)
     return std::nullopt;
-  const double log_rho = 0.5 * (std::log(rho_ab) - std::log(rho_ba));
-  // S_a_b maps b's points (b's units) into a: scale them to a's units (1 / rho), then the rigid motion.
-  return geometry::Sim3::fromSE3(ab.T_cur_ref.inverse(), std::exp(-log_rho));
+  return similarity(*T_b_a, rho_ab, rho_ba);
 }
 
 std::optional<geometry::Sim3> KeyframeGraph::loopMeasurement(const Node& a, const Node& b,
@@ -182,11 +190,8 @@ std::optional<geometry::Sim3> KeyframeGraph::loopMeasurement(const Node& a, cons
   T_a_b.translation() *= rho_ab;  // in b's units
   const double rho_ba = depthRatio(b, a, T_a_b);
   if (!(rho_ba > 0)) return std::nullopt;
-  const double inconsistency = std::log(rho_ab) + std::log(rho_ba);
   spdlog::debug("loop {} -> {}: depth ratio {:.3f}, back {:.3f}", a.id, b.id, rho_ab, 1.0 / rho_ba);
-  if (std::abs(inconsistency) > settings_.max_log_scale_inconsistency) return std::nullopt;
-  const double log_rho = 0.5 * (std::log(rho_ab) - std::log(rho_ba));
-  return geometry::Sim3::fromSE3(T_b_a.inverse(), std::exp(-log_rho));
+  return similarity(T_b_a, rho_ab, rho_ba);
 }
 
 void KeyframeGraph::addEdge(const Node& from, const Node& to, const geometry::Sim3& S_from_to, double sigma_t,

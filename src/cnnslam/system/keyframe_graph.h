@@ -114,6 +114,11 @@ class KeyframeGraph : public publish::OutputSink {
   void process(const publish::KeyframeReport& r);
   // Median of (b's depth) / (a's point depth seen from b) over a's reference points: b's depth units per a's.
   double depthRatio(const Node& a, const Node& b, const geometry::SE3& T_b_a) const;
+  // Direct alignment of `cur` against `ref` from T_cur_ref_init (ref's units); T_cur_ref when it converged.
+  std::optional<geometry::SE3> trackKeyframe(const Node& ref, const Node& cur, const geometry::SE3& T_cur_ref_init);
+  // S_a_b from the pose T_b_a (a's units) and the depth ratios both ways (b's units per a's, a's per b's),
+  // when the two ratios agree.
+  std::optional<geometry::Sim3> similarity(const geometry::SE3& T_b_a, double rho_ab, double rho_ba) const;
   // Direct alignment of b against a both ways from T_b_a_init (a's units); S_a_b when the directions agree.
   std::optional<geometry::Sim3> align(const Node& a, const Node& b, const geometry::SE3& T_b_a_init);
   // A loop edge from the appearance match's pose T_b_a (a's units), its scale from the depth maps: S_a_b when
