@@ -268,6 +268,8 @@ RunOutcome runPipeline(const RunArgs& args) {
                     {"tracking_edges", gs.tracking_edges},
                     {"view_edges", gs.view_edges},
                     {"loop_edges", gs.loop_edges},
+                    {"feature_rotations", gs.feature_rotations},
+                    {"rotation_edges", gs.rotation_edges},
                     {"view_alignments_tried", gs.view_attempts},
                     {"loop_candidates", gs.loop_candidates},
                     {"alignments_rejected", gs.rejected_alignments},

@@ -57,3 +57,30 @@ TEST(LoopDetector, DoesNotMatchAnotherScene) {
   const auto query = detector.extract(gray(elsewhere.views[0].bgr), elsewhere.views[0].depth_m, elsewhere.camera);
   EXPECT_TRUE(detector.query(query, elsewhere.camera, 10).empty());
 }
+
+TEST(LoopDetector, RelativePoseOfOneKeyframeFromAnImageTwiceTheDepthsSize) {
+  // Features on 640x480 (the key-frames' input-resolution image), depth at 320x240: the 3D points are
+  // sampled at the scaled positions, so the translation still comes out in the depth's units.
+  const test::Orbit orbit = test::renderOrbit(2, 15.0, 320, 240, 4, 2);
+  const camera::PinholeCamera detail = orbit.camera.scaled(640, 480);
+  const auto& a = orbit.views[0];
+  const auto& b = orbit.views[1];
+  ASSERT_EQ(a.gray8_detail.cols, 640);
+  loop::LoopDetector detector;
+  detector.add(3, detector.extract(a.gray8_detail, a.depth_m, detail));
+  const auto query = detector.extract(b.gray8_detail, b.depth_m, detail);
+  EXPECT_FALSE(detector.relativePose(query, 4, detail)) << "no key-frame 4";
+  const auto pose = detector.relativePose(query, 3, detail);
+  ASSERT_TRUE(pose);
+  EXPECT_EQ(pose->id, 3);
+  const geometry::SE3 truth = b.T_w_c.inverse() * a.T_w_c;
+  // The rotation is what the graph's feature rotations use; the translation (loops only) is looser: 29% off
+  // here, from the essential matrix's direction.
+  EXPECT_LT(angleDeg(pose->T_query_candidate.so3() * truth.so3().inverse()), 2.0);
+  EXPECT_LT((pose->T_query_candidate.translation() - truth.translation()).norm(), 0.4 * truth.translation().norm());
+  // The same answer as a loop query gets for that key-frame.
+  const auto found = detector.query(query, detail, 3);
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_LT(angleDeg(found[0].T_query_candidate.so3() * pose->T_query_candidate.so3().inverse()), 1e-9);
+  EXPECT_EQ(found[0].inliers, pose->inliers);
+}

@@ -3,13 +3,15 @@
 #include <cmath>
 #include <stdexcept>
 
+#include <opencv2/imgproc.hpp>
+
 #include "cnnslam/synth/renderer.h"
 #include "cnnslam/synth/scene.h"
 #include "cnnslam/synth/sequence_writer.h"
 
 namespace cnnslam::test {
 
-Orbit renderOrbit(int views, double sweep_deg, int width, int height, unsigned seed) {
+Orbit renderOrbit(int views, double sweep_deg, int width, int height, unsigned seed, int detail) {
   synth::SynthOptions o;
   o.seed = seed;
   o.width = width;
@@ -41,6 +43,11 @@ Orbit renderOrbit(int views, double sweep_deg, int width, int height, unsigned s
       const synth::RenderOutput r = synth::render(scene, orbit.camera, v.T_w_c, ro);
       v.bgr = r.bgr;
       v.depth_m = r.depth_m;
+      if (detail > 1) {
+        const synth::RenderOutput d =
+            synth::render(scene, orbit.camera.scaled(width * detail, height * detail), v.T_w_c, synth::RenderOptions{});
+        cv::cvtColor(d.bgr, v.gray8_detail, cv::COLOR_BGR2GRAY);
+      }
       orbit.views.push_back(v);
     }
     return orbit;

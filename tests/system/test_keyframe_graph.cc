@@ -36,6 +36,7 @@ publish::KeyframeReport report(const test::Orbit& orbit, const std::vector<geome
   r.depth_m = orbit.views[static_cast<std::size_t>(i)].depth_m;
   r.depth_var_m2 = r.depth_m.mul(r.depth_m) * 1e-4;  // 1% sigma
   r.image_bgr = orbit.views[static_cast<std::size_t>(i)].bgr;
+  r.gray8_detail = orbit.views[static_cast<std::size_t>(i)].gray8_detail;
   return r;
 }
 
@@ -57,7 +58,8 @@ void feed(system::KeyframeGraph& graph, const test::Orbit& orbit, const std::vec
 
 
 const test::Orbit& orbit() {
-  static const test::Orbit o = test::renderOrbit(30, 348.0);  // 12 degrees apart; the last is 12 from the first
+  // 12 degrees apart; the last is 12 from the first. Features on 640x480, as the odometry's key-frames give them.
+  static const test::Orbit o = test::renderOrbit(30, 348.0, 320, 240, 4, 2);
   return o;
 }
 }  // namespace
@@ -102,11 +104,44 @@ TEST(KeyframeGraph, LoopClosureRemovesDrift) {
   EXPECT_LT(angleDeg(trajectory.back().T_w_c.so3() * last.so3().inverse()), 1e-6);
 }
 
+TEST(KeyframeGraph, FeatureRotationsRemoveMostOfARotationDrift) {
+  // No loop: the rotations the key-frames' features give (tracking edges, and edges to the two key-frames
+  // before) against an odometry whose yaw drifts 2 degrees per key-frame.
+  const std::vector<geometry::SE3> odometry = driftedPoses(orbit(), 2.0);
+  system::KeyframeGraphSettings settings;
+  settings.view_candidates = 0;
+  settings.loop_closure = false;
+  // The renders give fewer and less exact matches than a real kitchen (100-170 inliers between successive
+  // key-frames, 40-90 two apart; rotations 0.2-2 degrees off): a lower bar, and a drift well above that.
+  settings.feature_min_inliers = 40;
+  system::KeyframeGraph graph(orbit().camera, 4, tracking::TrackerSettings{}, tracking::SelectionSettings{}, settings);
+  feed(graph, orbit(), odometry);
+  const system::KeyframeGraphStats stats = graph.stats();
+  EXPECT_GE(stats.feature_rotations, 25);
+  EXPECT_GE(stats.rotation_edges, 5);
+  double worst_before = 0, worst_after = 0;
+  for (const auto& [id, S] : graph.keyframePoses()) {
+    const geometry::SO3& truth = orbit().views[static_cast<std::size_t>(id)].T_w_c.so3();
+    worst_before = std::max(worst_before, angleDeg(odometry[static_cast<std::size_t>(id)].so3() * truth.inverse()));
+    worst_after = std::max(worst_after, angleDeg(S.so3() * truth.inverse()));
+  }
+  EXPECT_GT(worst_before, 40.0);
+  EXPECT_LT(worst_after, 0.3 * worst_before) << "before " << worst_before << " deg";
+  std::printf("rotation error: odometry %.1f deg, with feature rotations %.1f deg\n", worst_before, worst_after);
+  // And without them the drift stays.
+  settings.feature_rotations = false;
+  system::KeyframeGraph plain(orbit().camera, 4, tracking::TrackerSettings{}, tracking::SelectionSettings{}, settings);
+  feed(plain, orbit(), odometry);
+  EXPECT_EQ(plain.stats().feature_rotations, 0);
+  EXPECT_NEAR(angleDeg(plain.keyframePoses().at(29).so3() * orbit().views[29].T_w_c.so3().inverse()), worst_before, 1.0);
+}
+
 TEST(KeyframeGraph, WithoutViewOrLoopEdgesTheOdometryStands) {
   const std::vector<geometry::SE3> odometry = driftedPoses(orbit(), 0.0);
   system::KeyframeGraphSettings settings;
   settings.view_candidates = 0;
   settings.loop_closure = false;
+  settings.feature_rotations = false;
   system::KeyframeGraph graph(orbit().camera, 4, tracking::TrackerSettings{}, tracking::SelectionSettings{}, settings);
   feed(graph, orbit(), odometry);
   // The rotations are the odometry's; positions and scales up to the depth ratios of the tracking edges,
@@ -137,6 +172,7 @@ TEST(KeyframeGraph, AScaleJumpIsMeasuredAndUndone) {
   system::KeyframeGraphSettings settings;
   settings.view_candidates = 0;
   settings.loop_closure = false;  // the tracking edges' depth ratios alone
+  settings.feature_rotations = false;  // (the odometry's rotations are exact here)
   system::KeyframeGraph graph(truth.camera, 4, tracking::TrackerSettings{}, tracking::SelectionSettings{}, settings);
   // A frame at key-frame 20, 5 cm (true) in front of it: 7.5 cm in that key-frame's units.
   const geometry::SE3 offset_true(geometry::SO3(), Eigen::Vector3d(0, 0, 0.05));

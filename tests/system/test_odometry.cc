@@ -38,10 +38,11 @@ struct Run {
   system::OdometryStats stats;
 };
 
-std::unique_ptr<Run> runOdometry(const std::vector<data::Frame>& frames, const camera::PinholeCamera& cam) {
+std::unique_ptr<Run> runOdometry(const std::vector<data::Frame>& frames, const camera::PinholeCamera& cam,
+                                 const system::OdometrySettings& settings = {}) {
   auto run = std::make_unique<Run>();
   system::SensorDepthSource depth;
-  system::Odometry odo(cam, {}, depth, run->rec);
+  system::Odometry odo(cam, settings, depth, run->rec);
   for (const auto& f : frames) odo.process(f);
   run->stats = odo.stats();
   return run;
@@ -138,6 +139,24 @@ TEST(Odometry, RecoversAgainstAnOlderKeyframe) {
     const geometry::SE3 d = traj[k].T_w_c.inverse() * traj[n + k - 2].T_w_c;
     EXPECT_LT(d.translation().norm(), 0.005) << "repeat of frame " << k;
   }
+}
+
+TEST(Odometry, ARecoveryFurtherThanTheCameraCanHaveMovedIsRefused) {
+  // The jump back of the test above, with a camera that may move only 0.1 mm per frame: re-tracking
+  // against the first key-frame converges, but on a place too far from the last pose to be believed.
+  auto o = smallSequence(synth::MotionKind::Handheld, 40, 11);
+  auto frames = renderSequence(o);
+  for (size_t k = 2; k < 20; ++k) {
+    data::Frame f = frames[k];
+    f.index = static_cast<int>(frames.size());
+    f.timestamp_s = frames.back().timestamp_s + 1.0 / 30;
+    frames.push_back(f);
+  }
+  system::OdometrySettings settings;
+  settings.recovery_max_translation_per_frame = 1e-4;
+  const auto run = runOdometry(frames, synth::synthCamera(o), settings);
+  EXPECT_EQ(run->stats.recoveries, 0);
+  EXPECT_GE(run->stats.lost_frames, 10);
 }
 
 TEST(Odometry, DeterministicRunToRun) {

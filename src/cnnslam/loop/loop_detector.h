@@ -6,6 +6,7 @@
 // depth PnP's rotation is 5-15 degrees off on 7-Scenes revisits, the essential matrix's about 1. The
 // length of the translation then comes from the older key-frame's depth at the inliers (a robust median).
 #include <map>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -18,13 +19,14 @@
 namespace cnnslam::loop {
 
 struct LoopDetectorSettings {
-  int features = 600;              // ORB features per key-frame
+  int features = 1500;             // ORB features per key-frame (the geometric check uses them all)
+  int search_features = 500;       // the strongest of them, which rank the key-frames for the check
   float ratio = 0.8f;              // Lowe's ratio test on the two nearest descriptors
   int min_matches = 30;            // ratio-test matches with a 3D point before PnP is tried
   int min_inliers = 25;            // PnP inliers for a candidate
   float max_epipolar_px = 1.5f;    // RANSAC threshold of the essential matrix
   int ransac_iterations = 1000;
-  int max_verified = 5;            // key-frames with the most matches that get the geometric check
+  int max_verified = 3;            // key-frames with the most matches that get the geometric check
   int max_candidates = 2;          // best candidates returned per query (by inliers)
 };
 
@@ -38,7 +40,8 @@ class LoopDetector {
  public:
   explicit LoopDetector(LoopDetectorSettings settings = {}) : settings_(settings) {}
 
-  // A key-frame's features: grey 8-bit image and depth (CV_32F, 0 = unknown), both at `camera`'s size.
+  // A key-frame's features: grey 8-bit image at `camera`'s size, and depth (CV_32F, 0 = unknown) of the same
+  // view at that or another resolution (sampled at the feature's scaled position).
   struct Features {
     cv::Mat descriptors;                  // one row per feature
     std::vector<cv::Point2f> pixels;
@@ -49,10 +52,20 @@ class LoopDetector {
   void add(int id, Features features) { entries_[id] = std::move(features); }
   // Candidates among the stored key-frames with id <= max_id for a key-frame's features, best first.
   std::vector<LoopCandidate> query(const Features& features, const camera::PinholeCamera& camera, int max_id) const;
+  // The relative pose of a query and one stored key-frame (the same check as a loop's), if it holds.
+  std::optional<LoopCandidate> relativePose(const Features& features, int id, const camera::PinholeCamera& camera) const;
   int size() const { return static_cast<int>(entries_.size()); }
 
  private:
   using Entry = Features;
+  struct Matches {
+    int id;
+    std::vector<cv::Point2f> from_candidate, in_query;
+    std::vector<int> train;  // the candidate's feature of each match
+  };
+  // Ratio-test matches of the first `rows` (strongest) features of each.
+  Matches match(const Features& query, int id, const Entry& e, int rows) const;
+  std::optional<LoopCandidate> verify(const Matches& m, const Entry& e, const camera::PinholeCamera& camera) const;
   LoopDetectorSettings settings_;
   std::map<int, Entry> entries_;
 };

@@ -40,6 +40,9 @@ struct KeyframeReport {
   cv::Mat depth_var_m2;      // may be empty
   cv::Mat network_depth_m;   // the depth network's own estimate at the map's scale, before any fusion (monocular)
   cv::Mat image_bgr;         // processing resolution
+  // Grey, 8-bit, at the input's resolution and undistorted to the processing camera's view (that camera
+  // scaled to this size): the detail that features need (loop closure); may be empty.
+  cv::Mat gray8_detail;
 };
 
 class OutputSink {

@@ -37,6 +37,10 @@ KeyframeGraph::KeyframeGraph(const camera::PinholeCamera& camera, int pyramid_le
   // Checked before the worker starts: a bad setting is an error here, not a hang or a crash later.
   if (settings_.queue_capacity < 1) throw Error("key-frame graph: queue_capacity must be at least 1");
   if (settings_.view_candidates < 0) throw Error("key-frame graph: view_candidates must not be negative");
+  if (settings_.feature_rotation_neighbours < 0)
+    throw Error("key-frame graph: feature_rotation_neighbours must not be negative");
+  if (!(settings_.feature_sigma_rotation > 0 && settings_.rotation_edge_sigma_loose > 0))
+    throw Error("key-frame graph: feature_sigma_rotation and rotation_edge_sigma_loose must be positive");
   if (levels_ < 1) throw Error("key-frame graph: pyramid_levels must be at least 1");
   worker_ = std::thread([this] { run(); });
 }
@@ -194,6 +198,20 @@ std::optional<geometry::Sim3> KeyframeGraph::loopMeasurement(const Node& a, cons
   return similarity(T_b_a, rho_ab, rho_ba);
 }
 
+std::optional<geometry::SO3> KeyframeGraph::featureRotation(const Node& k, const Node& j,
+                                                           const loop::LoopDetector::Features& features,
+                                                           const geometry::SO3& R_j_k_expected) const {
+  if (!settings_.feature_rotations) return std::nullopt;
+  const auto c = loops_.relativePose(features, j.id, *feature_camera_);
+  if (!c || c->inliers < settings_.feature_min_inliers) return std::nullopt;
+  const geometry::SO3 R_j_k = c->T_query_candidate.so3().inverse();
+  const double deviation = angleDeg(R_j_k.inverse() * R_j_k_expected);
+  spdlog::debug("key-frame {}: features give its rotation from {} ({} inliers), {:.2f} deg from the graph's", k.id,
+                j.id, c->inliers, deviation);
+  if (deviation > settings_.feature_max_deviation_deg) return std::nullopt;
+  return R_j_k;
+}
+
 void KeyframeGraph::addEdge(const Node& from, const Node& to, const geometry::Sim3& S_from_to, double sigma_t,
                             double sigma_r, double sigma_s, bool removable) {
   optimize::PoseGraphEdge e;
@@ -224,7 +242,16 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
   node->pyramid = std::make_unique<image::Pyramid>(camera_.width(), camera_.height(), levels_);
   node->pyramid->build(node->gray8);
   node->reference.build(*node->pyramid, camera_, r.depth_m, r.depth_var_m2, selection_);
-  loop::LoopDetector::Features features = loops_.extract(node->gray8, r.depth_m, camera_);
+  // Features on the input-resolution image where there is one: at 320x240 the essential matrix's rotation
+  // is about 1 degree worse on 7-Scenes (2.5 against 1.5 degrees mean error between successive key-frames).
+  const cv::Mat& feature_image = r.gray8_detail.empty() ? node->gray8 : r.gray8_detail;
+  if (!feature_camera_) feature_camera_ = camera_.scaled(feature_image.cols, feature_image.rows);
+  if (feature_image.type() != CV_8UC1 || feature_image.cols != feature_camera_->width() ||
+      feature_image.rows != feature_camera_->height())
+    throw Error("its feature image is " + std::to_string(feature_image.cols) + "x" +
+                std::to_string(feature_image.rows) + " (8-bit grey expected), earlier ones " +
+                std::to_string(feature_camera_->width()) + "x" + std::to_string(feature_camera_->height()));
+  loop::LoopDetector::Features features = loops_.extract(feature_image, r.depth_m, *feature_camera_);
 
   const auto existing = nodes_.find(r.id);
   if (existing != nodes_.end()) {
@@ -253,14 +280,39 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
   const geometry::SE3 T_p_k = parent->T_w_kf_odometry.inverse() * k.T_w_kf_odometry;
   double rho = depthRatio(*parent, k, T_p_k.inverse());
   if (!(rho > 0) || !settings_.optimise_scale) rho = 1.0;
-  const geometry::Sim3 S_p_k = geometry::Sim3::fromSE3(T_p_k, 1.0 / rho);
+  geometry::Sim3 S_p_k = geometry::Sim3::fromSE3(T_p_k, 1.0 / rho);
+  // Its rotation from the two key-frames' features where they give one near the odometry's; the
+  // translation stays the odometry's (the essential matrix's direction is noisier on 7-Scenes: 18 degrees
+  // median error between successive key-frames, the odometry's 14).
+  double tracking_sigma_rotation = settings_.tracking_sigma_rotation;
+  const std::optional<geometry::SO3> R_p_k = featureRotation(k, *parent, features, T_p_k.so3());
+  if (R_p_k) {
+    S_p_k = geometry::Sim3(*R_p_k, T_p_k.translation(), 1.0 / rho);
+    tracking_sigma_rotation = settings_.feature_sigma_rotation;
+  }
   spdlog::debug("key-frame {}: parent {}, depth ratio {:.3f}", k.id, parent->id, rho);
   // Placed where the graph has its parent, so earlier corrections carry over to it.
   graph_.addNode(k.id, graph_.pose(parent->id) * S_p_k);
-  addEdge(*parent, k, S_p_k, settings_.tracking_sigma_translation, settings_.tracking_sigma_rotation,
+  addEdge(*parent, k, S_p_k, settings_.tracking_sigma_translation, tracking_sigma_rotation,
           settings_.tracking_sigma_log_scale, false);
-  int view_edges = 0, loop_edges = 0, attempts = 0, rejected = 0, candidates = 0;
+  int view_edges = 0, loop_edges = 0, attempts = 0, rejected = 0, candidates = 0, rotation_edges = 0;
   std::vector<int> linked{parent->id};
+
+  // Rotation edges to the key-frames just before the parent, from their features: the rotation measured,
+  // translation and scale left to the other edges (the graph's current values, with loose sigmas).
+  {
+    auto it = nodes_.find(k.id);
+    for (int n = 0; n <= settings_.feature_rotation_neighbours && it != nodes_.begin(); ++n) {
+      const Node& j = *(--it)->second;
+      if (j.id == parent->id) continue;
+      const geometry::Sim3 S_j_k = graph_.pose(j.id).inverse() * graph_.pose(k.id);
+      const std::optional<geometry::SO3> R_j_k = featureRotation(k, j, features, S_j_k.so3());
+      if (!R_j_k) continue;
+      addEdge(j, k, geometry::Sim3(*R_j_k, S_j_k.translation(), S_j_k.scale()), settings_.rotation_edge_sigma_loose,
+              settings_.feature_sigma_rotation, settings_.rotation_edge_sigma_loose, true);
+      ++rotation_edges;
+    }
+  }
 
   // Older key-frames with a similar view, by the graph's current poses.
   const geometry::Sim3 S_w_k = graph_.pose(k.id);
@@ -293,7 +345,7 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
   // Loops: older key-frames that look the same, whatever the graph thinks of where they are.
   std::vector<std::pair<int, int>> new_loops;
   if (settings_.loop_closure && k.id - settings_.loop_min_separation >= 0) {
-    for (const loop::LoopCandidate& c : loops_.query(features, camera_, k.id - settings_.loop_min_separation)) {
+    for (const loop::LoopCandidate& c : loops_.query(features, *feature_camera_, k.id - settings_.loop_min_separation)) {
       if (std::find(linked.begin(), linked.end(), c.id) != linked.end() || !nodes_.count(c.id)) continue;
       ++candidates;
       const Node& j = *nodes_.at(c.id);
@@ -320,7 +372,7 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
 
   optimize::PoseGraphResult result;
   double optimise_s = 0;
-  if (view_edges + loop_edges > 0) {
+  if (view_edges + loop_edges + rotation_edges > 0) {
     optimize::PoseGraphSettings gs = settings_.graph;
     gs.optimise_scale = settings_.optimise_scale;
     const auto t0 = std::chrono::steady_clock::now();
@@ -330,13 +382,15 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
   }
   std::lock_guard<std::mutex> lock(mutex_);
   ++stats_.tracking_edges;
+  if (R_p_k) ++stats_.feature_rotations;
+  stats_.rotation_edges += rotation_edges;
   stats_.view_edges += view_edges;
   stats_.loop_edges += loop_edges;
   stats_.view_attempts += attempts;
   stats_.loop_candidates += candidates;
   stats_.rejected_alignments += rejected;
   stats_.rejected_edges += result.rejected_edges;
-  if (view_edges + loop_edges > 0) ++stats_.optimisations;
+  if (view_edges + loop_edges + rotation_edges > 0) ++stats_.optimisations;
   stats_.optimise_s += optimise_s;
   for (const auto& l : new_loops) stats_.loops.push_back(l);
 }

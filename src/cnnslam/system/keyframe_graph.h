@@ -2,7 +2,8 @@
 // The key-frame side of cnnslam (paper end of Sec. 3.3, with loop closure as LSD-SLAM and ORB-SLAM have it):
 // every key-frame, once final, becomes a node of a Sim(3) pose graph (optimize/pose_graph.h) with
 //  - an edge to the key-frame it was tracked from: the odometry's relative pose, its scale measured by
-//    comparing the two key-frames' depth maps;
+//    comparing the two key-frames' depth maps, its rotation from the two key-frames' features where they
+//    give one; and rotation-only edges from features to the two key-frames before that;
 //  - edges to older key-frames with a similar view (a small relative pose in the graph), each measured by
 //    direct alignment of the two key-frames both ways, kept only when the two directions agree;
 //  - loop edges to older key-frames found by appearance (loop/loop_detector.h), verified the same way;
@@ -57,6 +58,18 @@ struct KeyframeGraphSettings {
   float align_min_usable_share = 0.2f;
   float align_max_residual_rms = 45.0f;
   int align_finest_level = 0;  // pyramid level the key-frame alignments stop at (0: full resolution)
+  // Rotations from the key-frames' ORB features (input resolution; the essential matrix, as for loops):
+  // the tracking edge's rotation, and rotation-only edges to the feature_rotation_neighbours key-frames
+  // before the parent, where the features give one with feature_min_inliers inliers within
+  // feature_max_deviation_deg of what the graph has. On 7-Scenes with PyDNet, chained from key-frame to
+  // key-frame over frames 200-400, the odometry's rotation drifts 36 degrees, the essential matrices' 4
+  // (the RGB-D odometry's 5): direct tracking on CNN depth bends the rotation, two views' features do not.
+  bool feature_rotations = true;
+  int feature_rotation_neighbours = 2;
+  int feature_min_inliers = 100;
+  double feature_max_deviation_deg = 5.0;
+  double feature_sigma_rotation = 0.005;
+  double rotation_edge_sigma_loose = 1.0;  // translation (relative to the mean depth) and log scale
   int queue_capacity = 8;              // key-frames waiting for the worker before the frame thread waits
   optimize::PoseGraphSettings graph;
   loop::LoopDetectorSettings loop;
@@ -65,6 +78,8 @@ struct KeyframeGraphSettings {
 struct KeyframeGraphStats {
   int keyframes = 0;
   int tracking_edges = 0, view_edges = 0, loop_edges = 0;
+  int feature_rotations = 0;                   // tracking edges whose rotation is the features'
+  int rotation_edges = 0;                      // rotation-only edges from features
   int view_attempts = 0, loop_candidates = 0;  // alignments tried
   int rejected_alignments = 0;                 // directions disagreed or tracking failed
   int rejected_edges = 0;                      // taken out by the optimiser as inconsistent
@@ -124,10 +139,14 @@ class KeyframeGraph : public publish::OutputSink {
   // A loop edge from the appearance match's pose T_b_a (a's units), its scale from the depth maps: S_a_b when
   // the two depth maps agree on the ratio both ways.
   std::optional<geometry::Sim3> loopMeasurement(const Node& a, const Node& b, const geometry::SE3& T_b_a) const;
+  // k's rotation from j (R_j_k) by their features, when there is one near R_j_k_expected.
+  std::optional<geometry::SO3> featureRotation(const Node& k, const Node& j, const loop::LoopDetector::Features& features,
+                                               const geometry::SO3& R_j_k_expected) const;
   void addEdge(const Node& from, const Node& to, const geometry::Sim3& S_from_to, double sigma_t, double sigma_r,
                double sigma_s, bool removable);
 
   camera::PinholeCamera camera_;
+  std::optional<camera::PinholeCamera> feature_camera_;  // of the loop features (worker only; from the first key-frame)
   int levels_;
   tracking::DirectTracker tracker_;
   tracking::SelectionSettings selection_;

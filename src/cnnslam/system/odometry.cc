@@ -52,6 +52,8 @@ Odometry::Odometry(const camera::PinholeCamera& input_camera, OdometrySettings s
                    KeyframeDepthSource& depth_source, publish::OutputSink& sink)
     : settings_(settings),
       undistorter_(camera::Undistorter::toResolution(input_camera, settings.width, settings.height)),
+      detail_undistorter_(input_camera,
+                          undistorter_.output().scaled(input_camera.width(), input_camera.height())),
       depth_source_(depth_source),
       sink_(sink),
       tracker_(settings.tracker),
@@ -114,6 +116,11 @@ bool Odometry::completeKeyframe(const data::Frame& frame, const cv::Mat& image_p
   kf->pyramid = std::move(pyramid);
   kf->timestamp_s = frame.timestamp_s;
   undistorter_.apply(frame.image_bgr, kf->image_bgr);
+  {
+    cv::Mat gray;
+    cv::cvtColor(frame.image_bgr, gray, cv::COLOR_BGR2GRAY);
+    detail_undistorter_.apply(gray, kf->gray8_detail);
+  }
   kf->network_depth_m = depth_source_.networkDepth();
   if (active_) {
     reportKeyframe(*active_, true);
@@ -139,6 +146,7 @@ void Odometry::reportKeyframe(const Keyframe& kf, bool final) {
   report.depth_var_m2 = kf.depth_var_m2.clone();
   report.network_depth_m = kf.network_depth_m;
   report.image_bgr = kf.image_bgr;
+  report.gray8_detail = kf.gray8_detail;
   sink_.onKeyframe(report);
 }
 
@@ -250,6 +258,17 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
       tracking::TrackingResult r = attempt(*kf, T_w_last_);
       if (!r.ok) r = attempt(*kf, kf->T_w_kf);
       if (r.ok) {
+        // Converged, but possibly on the wrong place: not further than the camera can have moved.
+        const geometry::SE3 T_last_c = T_w_last_.inverse() * (kf->T_w_kf * r.T_cur_ref.inverse());
+        const double frames = frames_since_tracked_ + 1.0;
+        const double moved = T_last_c.translation().norm() / std::max(1e-6, kf->reference.meanDepth());
+        const double turned = T_last_c.so3().log().norm() * 180.0 / 3.14159265358979323846;
+        if (moved > settings_.recovery_max_translation_per_frame * frames ||
+            turned > settings_.recovery_max_rotation_deg_per_frame * frames) {
+          spdlog::debug("frame {}: re-tracking against key-frame {} moved {:.2f} mean depths and {:.1f} deg from the "
+                        "last pose in {} frame(s); not believed", frame.index, kf->id, moved, turned, frames);
+          continue;
+        }
         spdlog::debug("frame {}: recovered against key-frame {}", frame.index, kf->id);
         // The failed key-frame stays available for later recoveries, in the recovered one's place.
         reportKeyframe(*active_, true);
@@ -267,9 +286,11 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
   report.usable_share = result.usable_share;
   report.residual_rms = result.residual_rms;
   if (!result.ok) {
+    ++frames_since_tracked_;
     report.failure = result.failure;
     return finish(report);
   }
+  frames_since_tracked_ = 0;
   const geometry::SE3 T_w_c = active_->T_w_kf * result.T_cur_ref.inverse();
   report.T_w_c = T_w_c;
   report.tracked = true;

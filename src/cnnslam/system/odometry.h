@@ -79,6 +79,12 @@ struct OdometrySettings {
   tracking::TrackerSettings tracker;
   tracking::KeyframePolicy keyframes;
   int recovery_keyframes = 5;      // older key-frames kept for re-tracking after a failure
+  // A recovery is believed only if the camera moved at most this far from its last tracked pose, per frame
+  // since then: translation relative to the key-frame's mean depth, and rotation. A hand-held camera at
+  // 30 Hz moves a few centimetres per frame; on 7-Scenes a recovery 2.5 mean depths away in one frame
+  // (converged on the wrong place) sent the rest of the run off by metres.
+  double recovery_max_translation_per_frame = 0.1;
+  double recovery_max_rotation_deg_per_frame = 10.0;
   RefinementSettings refinement;
   // Run a slow depth source (a network) in the background while frames are tracked against the active
   // key-frame (the paper's threads); the new key-frame becomes active once its depth is there. Results then
@@ -131,6 +137,7 @@ class Odometry {
     int refinements_since_rebuild = 0;
     double timestamp_s = 0;
     cv::Mat image_bgr;  // processing resolution, colour (for the outputs)
+    cv::Mat gray8_detail;  // input resolution, undistorted (for features)
     cv::Mat network_depth_m;
   };
   struct PendingKeyframe {
@@ -153,6 +160,7 @@ class Odometry {
 
   OdometrySettings settings_;
   camera::Undistorter undistorter_;
+  camera::Undistorter detail_undistorter_;  // to the processing camera's view at the input's resolution
   KeyframeDepthSource& depth_source_;
   publish::OutputSink& sink_;
   tracking::DirectTracker tracker_;
@@ -168,6 +176,7 @@ class Odometry {
   float a_last_ = 0, b_last_ = 0;
   float typical_rms_ = 0;                         // running mean of the residual rms of good frames
   bool have_last_ = false;
+  int frames_since_tracked_ = 0;                  // frames not tracked since the last tracked one
   int next_keyframe_id_ = 0;
   OdometryStats stats_;
 };
