@@ -186,6 +186,9 @@ RunOutcome runPipeline(const RunArgs& args) {
     // A relative network's map can drift in scale; metric depth (a metric network, the sensor) cannot.
     graph_settings.optimise_scale = !metric_map;
     graph_settings.loop_closure = !args.no_loops;
+    // Rotations from features beat direct tracking's only on a network's depth, which bends them; with the
+    // sensor's depth the tracking's are better (RGB-D on 7-Scenes: 0.040 m ATE with them, 0.033 m without).
+    graph_settings.feature_rotations = mode == "cnn";
     graph = std::make_unique<system::KeyframeGraph>(odometry.processingCamera(), settings.pyramid_levels,
                                                     settings.tracker, settings.selection, graph_settings);
     sinks.add(graph.get());

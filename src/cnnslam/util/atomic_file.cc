@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <fstream>
+#include <vector>
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -73,7 +74,11 @@ void writeImageAtomic(const fs::path& path, const cv::Mat& image) {
   const fs::path tmp = tempSibling(path);
   bool ok = false;
   try {
-    ok = cv::imwrite(tmp.string(), image);
+    // PNG at zlib level 1 rather than OpenCV's 3: the maps are written while the run goes on, and level 3
+    // took 6% of a 7-Scenes run's CPU (libz and libpng) for files a few percent smaller.
+    std::vector<int> params;
+    if (path.extension() == ".png") params = {cv::IMWRITE_PNG_COMPRESSION, 1};
+    ok = cv::imwrite(tmp.string(), image, params);
   } catch (const cv::Exception& e) {
     ok = false;
   }
