@@ -26,8 +26,9 @@ LoopDetector::Features LoopDetector::extract(const cv::Mat& gray8, const cv::Mat
     return keypoints[static_cast<std::size_t>(a)].response > keypoints[static_cast<std::size_t>(b)].response;
   });
   f.descriptors.create(descriptors.rows, descriptors.cols, descriptors.type());
-  for (std::size_t i = 0; i < order.size(); ++i) descriptors.row(order[i]).copyTo(f.descriptors.row(static_cast<int>(i)));
-  for (const int i : order) {
+  for (std::size_t r = 0; r < order.size(); ++r) {
+    const int i = order[r];
+    descriptors.row(i).copyTo(f.descriptors.row(static_cast<int>(r)));
     const cv::KeyPoint& kp = keypoints[static_cast<std::size_t>(i)];
     f.pixels.push_back(kp.pt);
     // Pixel centres: x_depth + 0.5 = (x + 0.5) * sx.
