@@ -32,6 +32,10 @@ void registerRun(CLI::App& root) {
   cmd->add_flag("--no-graph", args->no_graph,
                 "No pose graph: the trajectory is the odometry's (key-frames chained as they were tracked)");
   cmd->add_flag("--no-loops", args->no_loops, "Pose graph without loop closure (view-overlap edges only)");
+  cmd->add_flag("--no-bundle", args->no_bundle,
+                "Pose graph without the bundle adjustment over the newest key-frames' features");
+  cmd->add_flag("--no-depth-correction", args->no_depth_correction,
+                "Key-frame depth as refined, without the correction by the bundle adjustment's points");
   cmd->add_option("--semantic", args->semantic_model,
                   "Semantic label fusion with this segmentation card (e.g. models/espnetv2-pascal-s2.yaml)");
   cmd->add_option("--max-frames", args->max_frames, "Stop after this many frames (< 0: all)");

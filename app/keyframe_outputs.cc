@@ -46,7 +46,7 @@ void KeyframeOutputs::onKeyframe(const publish::KeyframeReport& r) {
   if (keep_) {
     Maps& m = maps_[r.id];
     m.frame_index = r.frame_index;
-    m.final_depth = r.depth_m;
+    m.final_depth = m.refined_depth = r.depth_m;
     m.network_depth = r.network_depth_m;
   }
   std::error_code ec;
@@ -74,16 +74,32 @@ void KeyframeOutputs::onKeyframe(const publish::KeyframeReport& r) {
   if (!r.network_depth_m.empty()) io::writeDepthPng(base.string() + "_network.png", r.network_depth_m, depth_factor_);
 }
 
+void KeyframeOutputs::applyDepthCorrections(const std::map<int, depth::DepthCorrection>& corrections) {
+  for (const auto& [id, c] : corrections) {
+    const auto it = maps_.find(id);
+    if (it == maps_.end() || it->second.refined_depth.empty()) continue;
+    Maps& m = it->second;
+    m.final_depth = c.apply(m.refined_depth);
+    char stem[32];
+    std::snprintf(stem, sizeof stem, "kf_%06d", id);
+    const fs::path base = dir_ / stem;
+    // The refined depth first, so that a failure between the two leaves both.
+    io::writeDepthPng(base.string() + "_refined.png", m.refined_depth, depth_factor_);
+    io::writeDepthPng(base.string() + "_depth.png", m.final_depth, depth_factor_);
+    util::writeImageAtomic(base.string() + "_depth_color.png", colourDepth(m.final_depth));
+  }
+}
+
 nlohmann::json KeyframeOutputs::evaluate(const std::map<int, cv::Mat>& gt_depth_by_frame, double map_to_metric,
                                          std::string* table) const {
   if (gt_depth_by_frame.empty() || maps_.empty()) return {};
-  eval::DepthMetricsAccumulator acc[2][2];  // [network, final][run scale, per-key-frame median scale]
+  eval::DepthMetricsAccumulator acc[3][2];  // [network, refined, final][run scale, per-key-frame median scale]
   for (const auto& [id, m] : maps_) {
     const auto found = gt_depth_by_frame.find(m.frame_index);
     if (found == gt_depth_by_frame.end()) continue;
     const cv::Mat& gt = found->second;
-    const cv::Mat* est[2] = {&m.network_depth, &m.final_depth};
-    for (int e = 0; e < 2; ++e) {
+    const cv::Mat* est[3] = {&m.network_depth, &m.refined_depth, &m.final_depth};
+    for (int e = 0; e < 3; ++e) {
       if (est[e]->empty()) continue;
       eval::DepthMetricsOptions o;
       const auto scale = keyframe_scales_.find(id);
@@ -95,11 +111,11 @@ nlohmann::json KeyframeOutputs::evaluate(const std::map<int, cv::Mat>& gt_depth_
   }
   nlohmann::json j;
   j["map_to_metric_scale"] = map_to_metric;
-  const char* names[2] = {"network", "final"};
+  const char* names[3] = {"network", "refined", "final"};
   const char* scales[2] = {"run_scale", "keyframe_median_scale"};
   std::string t = "key-frame depth within 10% of ground truth (share of valid ground-truth pixels)\n"
                   "estimate    scale                    key-frames  correct  density  abs-rel\n";
-  for (int e = 0; e < 2; ++e)
+  for (int e = 0; e < 3; ++e)
     for (int s = 0; s < 2; ++s) {
       if (acc[e][s].frames() == 0) continue;
       j[names[e]][scales[s]] = acc[e][s].toJson();

@@ -41,6 +41,11 @@ void ModelOutputs::setKeyframePoses(const std::map<int, geometry::Sim3>& S_w_kf)
   }
 }
 
+void ModelOutputs::applyDepthCorrections(const std::map<int, depth::DepthCorrection>& corrections) {
+  for (const auto& [id, c] : corrections)
+    model_.scaleKeyframeDepth(id, [&c](float u, float v) { return static_cast<float>(std::exp(c.logRatio(u, v))); });
+}
+
 nlohmann::json ModelOutputs::write(const fs::path& dir) {
   map::ModelStats stats;
   points_ = model_.fuse(&stats);

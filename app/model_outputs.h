@@ -9,6 +9,7 @@
 
 #include "cnnslam/camera/pinhole_camera.h"
 #include "cnnslam/cnn/segmenter.h"
+#include "cnnslam/depth/depth_correction.h"
 #include "cnnslam/geometry/sim3.h"
 #include "cnnslam/map/global_model.h"
 #include "cnnslam/publish/output_sink.h"
@@ -22,6 +23,8 @@ class ModelOutputs : public publish::OutputSink {
   void onKeyframe(const publish::KeyframeReport& report) override;
   // Re-places key-frames after the pose graph (before write()); unknown ids are ignored.
   void setKeyframePoses(const std::map<int, geometry::Sim3>& S_w_kf);
+  // Key-frames' depth corrected after the pose graph's bundle adjustment (before write()).
+  void applyDepthCorrections(const std::map<int, depth::DepthCorrection>& corrections);
 
   // Fuses the model and writes DIR/map.ply (and DIR/map_semantic.ply with semantics). Returns the summary
   // for run.json; prints one line.

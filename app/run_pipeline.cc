@@ -1,4 +1,5 @@
 // The pipeline on one input, for `cnnslam run` and `cnnslam demo` (see run_pipeline.h).
+#include <cstdlib>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
@@ -189,6 +190,7 @@ RunOutcome runPipeline(const RunArgs& args) {
     // Rotations from features beat direct tracking's only on a network's depth, which bends them; with the
     // sensor's depth the tracking's are better (RGB-D on 7-Scenes: 0.040 m ATE with them, 0.033 m without).
     graph_settings.feature_rotations = mode == "cnn";
+    if (args.no_bundle) graph_settings.bundle_window = 0;
     graph = std::make_unique<system::KeyframeGraph>(odometry.processingCamera(), settings.pyramid_levels,
                                                     settings.tracker, settings.selection, graph_settings);
     sinks.add(graph.get());
@@ -266,6 +268,13 @@ RunOutcome runPipeline(const RunArgs& args) {
       std::map<int, double> scales;
       for (const auto& [id, S] : poses) scales[id] = S.scale();
       keyframe_outputs.setKeyframeScales(scales);
+      // Each key-frame's depth corrected by the bundle adjustment's points in it (depth/depth_correction.h).
+      std::map<int, depth::DepthCorrection> corrections;
+      if (!args.no_depth_correction)
+        for (const auto& [id, samples] : graph->bundleDepthSamples())
+          if (auto c = depth::fitDepthCorrection(samples)) corrections.emplace(id, *c);
+      keyframe_outputs.applyDepthCorrections(corrections);
+      model_outputs.applyDepthCorrections(corrections);
       const system::KeyframeGraphStats gs = graph->stats();
       graph_json = {{"keyframes", gs.keyframes},
                     {"tracking_edges", gs.tracking_edges},
@@ -273,6 +282,10 @@ RunOutcome runPipeline(const RunArgs& args) {
                     {"loop_edges", gs.loop_edges},
                     {"feature_rotations", gs.feature_rotations},
                     {"rotation_edges", gs.rotation_edges},
+                    {"bundle_adjustments", gs.bundle_adjustments},
+                    {"bundle_edges", gs.bundle_edges},
+                    {"bundle_s", gs.bundle_s},
+                    {"depth_corrections", corrections.size()},
                     {"view_alignments_tried", gs.view_attempts},
                     {"loop_candidates", gs.loop_candidates},
                     {"alignments_rejected", gs.rejected_alignments},

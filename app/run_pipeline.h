@@ -22,6 +22,8 @@ struct RunArgs {
   bool no_uncertainty = false;  // a constant prior instead of eq. 6's consistency uncertainty
   // Pose graph over the key-frames (view-overlap edges; loop closure unless no_loops); off: the odometry alone.
   bool no_graph = false, no_loops = false;
+  bool no_bundle = false;  // the pose graph without the key-frame bundle adjustment (its edges and depths)
+  bool no_depth_correction = false;  // key-frame depth as refined, not corrected by the bundle's points
   // Semantic label fusion (paper Sec. 3.5): a segmentation network on each key-frame; "" = none.
   std::string semantic_model;
   int camera = -1, max_frames = -1, width = 320, height = 240, levels = 4;

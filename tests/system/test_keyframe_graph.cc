@@ -1,6 +1,6 @@
 // The key-frame graph on rendered key-frames around a circle that comes back to its start: an odometry that
-// drifts half a degree per key-frame is pulled back by the loop edge; without view or loop edges the
-// odometry stands; frames are re-placed with their key-frame; a key-frame reported again is not added twice;
+// drifts half a degree per key-frame is pulled back by the loop edge; feature rotations and the bundle
+// adjustment remove most of a drift without one; without view, loop or bundle edges the odometry stands; frames are re-placed with their key-frame; a key-frame reported again is not added twice;
 // a bad report is a clear error at finish().
 #include <gtest/gtest.h>
 
@@ -114,6 +114,7 @@ TEST(KeyframeGraph, FeatureRotationsRemoveMostOfARotationDrift) {
   // The renders give fewer and less exact matches than a real kitchen (100-170 inliers between successive
   // key-frames, 40-90 two apart; rotations 0.2-2 degrees off): a lower bar, and a drift well above that.
   settings.feature_min_inliers = 40;
+  settings.bundle_window = 0;  // the rotations alone
   system::KeyframeGraph graph(orbit().camera, 4, tracking::TrackerSettings{}, tracking::SelectionSettings{}, settings);
   feed(graph, orbit(), odometry);
   const system::KeyframeGraphStats stats = graph.stats();
@@ -136,12 +137,63 @@ TEST(KeyframeGraph, FeatureRotationsRemoveMostOfARotationDrift) {
   EXPECT_NEAR(angleDeg(plain.keyframePoses().at(29).so3() * orbit().views[29].T_w_c.so3().inverse()), worst_before, 1.0);
 }
 
-TEST(KeyframeGraph, WithoutViewOrLoopEdgesTheOdometryStands) {
+TEST(KeyframeGraph, BundleAdjustmentRemovesMostOfADriftInRotationAndDirectionOfTravel) {
+  // No loop, no feature rotations: the bundle adjustment over the newest key-frames' features against an
+  // odometry that adds 2 degrees of yaw per key-frame and gets the direction of travel 15 degrees and its
+  // length 30% wrong, as direct tracking on CNN depth does.
+  const std::vector<geometry::SE3> truth = [] {
+    std::vector<geometry::SE3> t;
+    for (const auto& v : orbit().views) t.push_back(v.T_w_c);
+    return t;
+  }();
+  std::vector<geometry::SE3> odometry{truth[0]};
+  const geometry::SO3 drift = geometry::SO3::exp(Eigen::Vector3d(0, 2.0 * kPi / 180.0, 0));
+  const geometry::SO3 bend = geometry::SO3::exp(Eigen::Vector3d(15.0 * kPi / 180.0, 0, 0));
+  for (std::size_t i = 1; i < truth.size(); ++i) {
+    const geometry::SE3 step = truth[i - 1].inverse() * truth[i];
+    odometry.push_back(odometry.back() * geometry::SE3(step.so3() * drift, 1.3 * (bend * step.translation())));
+  }
+  system::KeyframeGraphSettings settings;
+  settings.view_candidates = 0;
+  settings.loop_closure = false;
+  settings.feature_rotations = false;
+  system::KeyframeGraph graph(orbit().camera, 4, tracking::TrackerSettings{}, tracking::SelectionSettings{}, settings);
+  feed(graph, orbit(), odometry);
+  const system::KeyframeGraphStats stats = graph.stats();
+  EXPECT_GE(stats.bundle_adjustments, 25);
+  EXPECT_GE(stats.bundle_edges, 50);  // the renders' features match two key-frames back, rarely more
+  double rotation_before = 0, rotation_after = 0, position_before = 0, position_after = 0;
+  for (const auto& [id, S] : graph.keyframePoses()) {
+    const geometry::SE3& t = truth[static_cast<std::size_t>(id)];
+    const geometry::SE3& o = odometry[static_cast<std::size_t>(id)];
+    rotation_before = std::max(rotation_before, angleDeg(o.so3() * t.so3().inverse()));
+    rotation_after = std::max(rotation_after, angleDeg(S.so3() * t.so3().inverse()));
+    position_before = std::max(position_before, (o.translation() - t.translation()).norm());
+    position_after = std::max(position_after, (S.translation() - t.translation()).norm());
+  }
+  std::printf("worst error: odometry %.1f deg %.3f m, with the bundle adjustment %.1f deg %.3f m\n", rotation_before,
+              position_before, rotation_after, position_after);
+  EXPECT_GT(rotation_before, 40.0);
+  EXPECT_LT(rotation_after, 0.2 * rotation_before);
+  EXPECT_LT(position_after, 0.3 * position_before);
+  // Its depths in the key-frames it saw: exact depth here, so the samples agree with the maps.
+  const auto samples = graph.bundleDepthSamples();
+  EXPECT_GE(samples.size(), 25u);
+  std::vector<double> log_ratios;
+  for (const auto& [id, v] : samples)
+    for (const depth::DepthSample& s : v) log_ratios.push_back(std::abs(std::log(s.depth / s.network_depth)));
+  ASSERT_GT(log_ratios.size(), 1000u);
+  std::nth_element(log_ratios.begin(), log_ratios.begin() + static_cast<long>(log_ratios.size() / 2), log_ratios.end());
+  EXPECT_LT(log_ratios[log_ratios.size() / 2], 0.02);
+}
+
+TEST(KeyframeGraph, WithoutViewLoopOrBundleEdgesTheOdometryStands) {
   const std::vector<geometry::SE3> odometry = driftedPoses(orbit(), 0.0);
   system::KeyframeGraphSettings settings;
   settings.view_candidates = 0;
   settings.loop_closure = false;
   settings.feature_rotations = false;
+  settings.bundle_window = 0;
   system::KeyframeGraph graph(orbit().camera, 4, tracking::TrackerSettings{}, tracking::SelectionSettings{}, settings);
   feed(graph, orbit(), odometry);
   // The rotations are the odometry's; positions and scales up to the depth ratios of the tracking edges,
@@ -173,6 +225,8 @@ TEST(KeyframeGraph, AScaleJumpIsMeasuredAndUndone) {
   settings.view_candidates = 0;
   settings.loop_closure = false;  // the tracking edges' depth ratios alone
   settings.feature_rotations = false;  // (the odometry's rotations are exact here)
+  // The depth ratios alone: the bundle adjustment's features on these renders are a few centimetres off.
+  settings.bundle_window = 0;
   system::KeyframeGraph graph(truth.camera, 4, tracking::TrackerSettings{}, tracking::SelectionSettings{}, settings);
   // A frame at key-frame 20, 5 cm (true) in front of it: 7.5 cm in that key-frame's units.
   const geometry::SE3 offset_true(geometry::SO3(), Eigen::Vector3d(0, 0, 0.05));

@@ -50,7 +50,7 @@ cv::Matx33d intrinsics(const camera::PinholeCamera& camera) {
 }  // namespace
 
 LoopDetector::Matches LoopDetector::match(const Features& query, int id, const Entry& e, int rows) const {
-  Matches m{id, {}, {}, {}};
+  Matches m{id, {}, {}, {}, {}};
   if (e.descriptors.rows < settings_.min_matches || query.descriptors.rows < settings_.min_matches) return m;
   std::vector<std::vector<cv::DMatch>> knn;
   cv::BFMatcher(cv::NORM_HAMMING)
@@ -61,12 +61,14 @@ LoopDetector::Matches LoopDetector::match(const Features& query, int id, const E
     m.from_candidate.push_back(e.pixels[static_cast<std::size_t>(k[0].trainIdx)]);
     m.in_query.push_back(query.pixels[static_cast<std::size_t>(k[0].queryIdx)]);
     m.train.push_back(k[0].trainIdx);
+    m.query.push_back(k[0].queryIdx);
   }
   return m;
 }
 
 std::optional<LoopCandidate> LoopDetector::verify(const Matches& m, const Entry& e,
-                                                  const camera::PinholeCamera& camera) const {
+                                                  const camera::PinholeCamera& camera,
+                                                  std::vector<int>* inlier_rows) const {
   if (static_cast<int>(m.in_query.size()) < settings_.min_matches) return std::nullopt;
   const cv::Matx33d K = intrinsics(camera);
   // OpenCV's RANSAC uses a fixed-seed generator: the same images give the same answer.
@@ -106,6 +108,11 @@ std::optional<LoopCandidate> LoopDetector::verify(const Matches& m, const Entry&
   c.T_query_candidate = geometry::SE3(geometry::SO3::fromMatrix(R), length * t_unit);
   c.matches = static_cast<int>(m.in_query.size());
   c.inliers = inliers;
+  if (inlier_rows) {
+    inlier_rows->clear();
+    for (int i = 0; i < mask.rows; ++i)
+      if (mask.at<uchar>(i)) inlier_rows->push_back(i);
+  }
   return c;
 }
 
@@ -114,6 +121,22 @@ std::optional<LoopCandidate> LoopDetector::relativePose(const Features& query, i
   const auto it = entries_.find(id);
   if (it == entries_.end()) return std::nullopt;
   return verify(match(query, id, it->second, settings_.features), it->second, camera);
+}
+
+std::optional<FeatureMatches> LoopDetector::inlierMatches(const Features& query, int id,
+                                                         const camera::PinholeCamera& camera) const {
+  const auto it = entries_.find(id);
+  if (it == entries_.end()) return std::nullopt;
+  const Matches m = match(query, id, it->second, settings_.features);
+  std::vector<int> rows;
+  const std::optional<LoopCandidate> c = verify(m, it->second, camera, &rows);
+  if (!c) return std::nullopt;
+  FeatureMatches out;
+  out.pose = *c;
+  out.inliers.reserve(rows.size());
+  for (const int i : rows)
+    out.inliers.push_back({m.query[static_cast<std::size_t>(i)], m.train[static_cast<std::size_t>(i)]});
+  return out;
 }
 
 std::vector<LoopCandidate> LoopDetector::query(const Features& query, const camera::PinholeCamera& camera,

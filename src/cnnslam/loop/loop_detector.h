@@ -36,6 +36,12 @@ struct LoopCandidate {
   int matches = 0, inliers = 0;
 };
 
+// The essential matrix's inliers between a query and a stored key-frame: (query feature, stored feature).
+struct FeatureMatches {
+  LoopCandidate pose;
+  std::vector<std::pair<int, int>> inliers;
+};
+
 class LoopDetector {
  public:
   explicit LoopDetector(LoopDetectorSettings settings = {}) : settings_(settings) {}
@@ -54,6 +60,14 @@ class LoopDetector {
   std::vector<LoopCandidate> query(const Features& features, const camera::PinholeCamera& camera, int max_id) const;
   // The relative pose of a query and one stored key-frame (the same check as a loop's), if it holds.
   std::optional<LoopCandidate> relativePose(const Features& features, int id, const camera::PinholeCamera& camera) const;
+  // The same, with the inlier matches (for a bundle adjustment over key-frames).
+  std::optional<FeatureMatches> inlierMatches(const Features& features, int id,
+                                              const camera::PinholeCamera& camera) const;
+  // A stored key-frame's features, or nullptr.
+  const Features* features(int id) const {
+    const auto it = entries_.find(id);
+    return it == entries_.end() ? nullptr : &it->second;
+  }
   int size() const { return static_cast<int>(entries_.size()); }
 
  private:
@@ -61,11 +75,13 @@ class LoopDetector {
   struct Matches {
     int id;
     std::vector<cv::Point2f> from_candidate, in_query;
-    std::vector<int> train;  // the candidate's feature of each match
+    std::vector<int> train, query;  // the candidate's and the query's feature of each match
   };
   // Ratio-test matches of the first `rows` (strongest) features of each.
   Matches match(const Features& query, int id, const Entry& e, int rows) const;
-  std::optional<LoopCandidate> verify(const Matches& m, const Entry& e, const camera::PinholeCamera& camera) const;
+  // The pose the matches' essential matrix gives, and (if inliers is not null) the indices of its inliers in m.
+  std::optional<LoopCandidate> verify(const Matches& m, const Entry& e, const camera::PinholeCamera& camera,
+                                      std::vector<int>* inliers = nullptr) const;
   LoopDetectorSettings settings_;
   std::map<int, Entry> entries_;
 };

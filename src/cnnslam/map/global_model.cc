@@ -23,6 +23,9 @@ void GlobalModel::setKeyframe(int id, const geometry::SE3& T_w_kf, const cv::Mat
   }
   Contribution c;
   c.S_w_kf = geometry::Sim3::fromSE3(T_w_kf);
+  c.uv_from_ray = Eigen::Vector4f(static_cast<float>(camera.fx() / camera.width()), static_cast<float>(camera.fy() / camera.height()),
+                                   static_cast<float>((camera.cx() + 0.5) / camera.width()),
+                                   static_cast<float>((camera.cy() + 0.5) / camera.height()));
   const int stride = std::max(1, settings_.stride);
   const float max_rel2 = static_cast<float>(settings_.max_relative_sigma * settings_.max_relative_sigma);
   auto point = [&](int x, int y, Eigen::Vector3f& p) {
@@ -68,6 +71,17 @@ void GlobalModel::setKeyframe(int id, const geometry::SE3& T_w_kf, const cv::Mat
     c.footprint = static_cast<float>(*mid * stride / camera.fx());
   }
   keyframes_[id] = std::move(c);
+}
+
+bool GlobalModel::scaleKeyframeDepth(int id, const std::function<float(float, float)>& factor) {
+  auto it = keyframes_.find(id);
+  if (it == keyframes_.end()) return false;
+  const Eigen::Vector4f& k = it->second.uv_from_ray;
+  for (Sample& s : it->second.samples) {
+    if (!(s.p_kf.z() > 0)) continue;
+    s.p_kf *= factor(k[0] * s.p_kf.x() / s.p_kf.z() + k[2], k[1] * s.p_kf.y() / s.p_kf.z() + k[3]);
+  }
+  return true;
 }
 
 bool GlobalModel::setKeyframePose(int id, const geometry::Sim3& S_w_kf) {

@@ -7,6 +7,7 @@
 // re-placed by setting its pose; fuse() builds the model from all contributions at their current poses.
 // Elements are voxels about one sample spacing wide at the scene's depth (monocular maps have arbitrary units).
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <vector>
 
@@ -55,6 +56,9 @@ class GlobalModel {
   // Re-places a key-frame (after a pose-graph optimisation): a similarity, since the graph may also correct
   // the scale of a relative-depth key-frame (its points are scaled by S_w_kf.scale()). False for an unknown id.
   bool setKeyframePose(int id, const geometry::Sim3& S_w_kf);
+  // Scales a key-frame's points along their rays by factor(u, v), (u, v) their position in its image in
+  // [0, 1]^2 (a depth correction found after the key-frame was added). False for an unknown id.
+  bool scaleKeyframeDepth(int id, const std::function<float(float u, float v)>& factor);
 
   std::vector<ModelPoint> fuse(ModelStats* stats = nullptr) const;
   int numClasses() const { return num_classes_; }
@@ -69,6 +73,7 @@ class GlobalModel {
   struct Contribution {
     geometry::Sim3 S_w_kf;
     std::vector<Sample> samples;
+    Eigen::Vector4f uv_from_ray;  // (fx / w, fy / h, (cx + 0.5) / w, (cy + 0.5) / h): a point's image position
     std::vector<float> probabilities;  // num_classes per sample, in sample order
     float median_depth = 0;
     float footprint = 0;  // the sample spacing at the median depth (map units)

@@ -199,17 +199,163 @@ std::optional<geometry::Sim3> KeyframeGraph::loopMeasurement(const Node& a, cons
 }
 
 std::optional<geometry::SO3> KeyframeGraph::featureRotation(const Node& k, const Node& j,
-                                                           const loop::LoopDetector::Features& features,
+                                                           const std::optional<loop::FeatureMatches>& matches,
                                                            const geometry::SO3& R_j_k_expected) const {
-  if (!settings_.feature_rotations) return std::nullopt;
-  const auto c = loops_.relativePose(features, j.id, *feature_camera_);
-  if (!c || c->inliers < settings_.feature_min_inliers) return std::nullopt;
-  const geometry::SO3 R_j_k = c->T_query_candidate.so3().inverse();
+  if (!settings_.feature_rotations || !matches || matches->pose.inliers < settings_.feature_min_inliers)
+    return std::nullopt;
+  const geometry::SO3 R_j_k = matches->pose.T_query_candidate.so3().inverse();
   const double deviation = angleDeg(R_j_k.inverse() * R_j_k_expected);
   spdlog::debug("key-frame {}: features give its rotation from {} ({} inliers), {:.2f} deg from the graph's", k.id,
-                j.id, c->inliers, deviation);
+                j.id, matches->pose.inliers, deviation);
   if (deviation > settings_.feature_max_deviation_deg) return std::nullopt;
   return R_j_k;
+}
+
+const std::optional<loop::FeatureMatches>& KeyframeGraph::featureMatches(int j,
+                                                                        const loop::LoopDetector::Features& features) {
+  auto it = matches_.find(j);
+  if (it == matches_.end()) it = matches_.emplace(j, loops_.inlierMatches(features, j, *feature_camera_)).first;
+  return it->second;
+}
+
+int KeyframeGraph::bundleEdges(const Node& k, const loop::LoopDetector::Features& features) {
+  if (settings_.bundle_window < 2) return 0;
+  // The window: the newest key-frames, k last.
+  std::vector<int> ids;
+  for (auto it = nodes_.rbegin(); it != nodes_.rend() && static_cast<int>(ids.size()) < settings_.bundle_window; ++it)
+    ids.insert(ids.begin(), it->first);
+  const int nk = static_cast<int>(ids.size());
+  if (nk < 2 || ids.back() != k.id) return 0;
+  // Pairs that left the window are not needed again.
+  pair_inliers_.erase(pair_inliers_.begin(), pair_inliers_.lower_bound({ids.front(), -1}));
+  for (int a = 0; a + 1 < nk; ++a) {
+    const auto& m = featureMatches(ids[static_cast<std::size_t>(a)], features);
+    if (m) pair_inliers_[{ids[static_cast<std::size_t>(a)], k.id}] = m->inliers;
+  }
+  std::vector<const loop::LoopDetector::Features*> feats(static_cast<std::size_t>(nk));
+  std::vector<geometry::Sim3> S_w(static_cast<std::size_t>(nk));
+  for (int a = 0; a < nk; ++a) {
+    const int id = ids[static_cast<std::size_t>(a)];
+    feats[static_cast<std::size_t>(a)] = id == k.id ? &features : loops_.features(id);
+    if (!feats[static_cast<std::size_t>(a)]) return 0;
+    S_w[static_cast<std::size_t>(a)] = graph_.pose(id);
+  }
+  const camera::PinholeCamera& cam = *feature_camera_;
+  auto normalised = [&](const cv::Point2f& px) {
+    return Eigen::Vector2d((px.x - cam.cx()) / cam.fx(), (px.y - cam.cy()) / cam.fy());
+  };
+
+  // Tracks from the pairwise matches: a point is hosted by the oldest key-frame that sees it with a depth.
+  std::vector<optimize::BundlePoint> points;
+  std::vector<std::vector<int>> seen_by;  // per point: the key-frames that host or observe it
+  std::vector<optimize::BundleObservation> observations;
+  std::vector<int> observation_feature;   // per observation: the observing key-frame's feature
+  std::vector<int> host_feature;          // per point
+  std::map<std::pair<int, int>, int> point_of;  // (window index, feature) -> point
+  for (int a = 0; a < nk; ++a)
+    for (int b = a + 1; b < nk; ++b) {
+      const auto it = pair_inliers_.find({ids[static_cast<std::size_t>(a)], ids[static_cast<std::size_t>(b)]});
+      if (it == pair_inliers_.end()) continue;
+      for (const auto& [fb, fa] : it->second) {
+        const auto pa = point_of.find({a, fa}), pb = point_of.find({b, fb});
+        int p = -1;
+        if (pa != point_of.end() && pb != point_of.end()) continue;  // both placed already (maybe apart)
+        if (pa != point_of.end()) p = pa->second;
+        else if (pb != point_of.end()) p = pb->second;
+        else {
+          const float z = feats[static_cast<std::size_t>(a)]->points[static_cast<std::size_t>(fa)].z();
+          if (!(z > 0)) continue;
+          optimize::BundlePoint bp;
+          bp.host = a;
+          bp.xn_host = normalised(feats[static_cast<std::size_t>(a)]->pixels[static_cast<std::size_t>(fa)]);
+          bp.depth_prior = bp.depth = S_w[static_cast<std::size_t>(a)].scale() * z;
+          p = static_cast<int>(points.size());
+          points.push_back(bp);
+          seen_by.push_back({a});
+          host_feature.push_back(fa);
+          point_of[{a, fa}] = p;
+        }
+        for (const auto& [w, f] : {std::pair<int, int>{a, fa}, std::pair<int, int>{b, fb}}) {
+          auto& seen = seen_by[static_cast<std::size_t>(p)];
+          if (std::find(seen.begin(), seen.end(), w) != seen.end()) continue;
+          seen.push_back(w);
+          point_of[{w, f}] = p;
+          observations.push_back({p, w, normalised(feats[static_cast<std::size_t>(w)]->pixels[static_cast<std::size_t>(f)])});
+          observation_feature.push_back(f);
+        }
+      }
+    }
+  if (static_cast<int>(observations.size()) < settings_.bundle_min_inliers) return 0;
+
+  std::vector<optimize::BundleKeyframe> keyframes(static_cast<std::size_t>(nk));
+  for (int a = 0; a < nk; ++a) {
+    keyframes[static_cast<std::size_t>(a)].T_w_c = S_w[static_cast<std::size_t>(a)].toSE3();
+    keyframes[static_cast<std::size_t>(a)].fixed = a < settings_.bundle_fixed && a < nk - 1;
+  }
+  optimize::BundleSettings bs = settings_.bundle;
+  bs.focal_px = cam.fx();
+  const optimize::BundleResult r = optimize::bundleAdjust(keyframes, points, observations, bs);
+  spdlog::debug("key-frame {}: bundle over {} key-frames, {} points, {} of {} observations kept, rms {:.2f} -> {:.2f} px",
+                k.id, nk, points.size(), r.inliers, observations.size(), r.initial_rms_px, r.final_rms_px);
+  if (!r.usable || r.inliers < settings_.bundle_min_inliers) return 0;
+
+  // Each key-frame's scale (world units per its depth units): the points' depths in it over its own
+  // network depths there, a median.
+  // (feature, its depth map's depth, the bundle's depth in world units) per key-frame.
+  struct Seen {
+    int feature;
+    float map_depth, world_depth;
+  };
+  std::vector<std::vector<Seen>> seen(static_cast<std::size_t>(nk));
+  for (std::size_t p = 0; p < points.size(); ++p) {
+    if (!(r.depth[p] > 0)) continue;
+    const int h = points[p].host;
+    const int f = host_feature[p];
+    seen[static_cast<std::size_t>(h)].push_back(
+        {f, feats[static_cast<std::size_t>(h)]->points[static_cast<std::size_t>(f)].z(), static_cast<float>(r.depth[p])});
+  }
+  for (std::size_t i = 0; i < observations.size(); ++i) {
+    if (!r.inlier[i]) continue;
+    const optimize::BundleObservation& o = observations[i];
+    const int f = observation_feature[i];
+    const float z = feats[static_cast<std::size_t>(o.keyframe)]->points[static_cast<std::size_t>(f)].z();
+    if (!(z > 0)) continue;
+    const optimize::BundlePoint& bp = points[static_cast<std::size_t>(o.point)];
+    const Eigen::Vector3d X_w = r.T_w_c[static_cast<std::size_t>(bp.host)] *
+                                (Eigen::Vector3d(bp.xn_host.x(), bp.xn_host.y(), 1.0) * r.depth[static_cast<std::size_t>(o.point)]);
+    const double depth = (r.T_w_c[static_cast<std::size_t>(o.keyframe)].inverse() * X_w).z();
+    if (depth > 0) seen[static_cast<std::size_t>(o.keyframe)].push_back({f, z, static_cast<float>(depth)});
+  }
+  std::vector<double> scale(static_cast<std::size_t>(nk), 0.0);
+  for (int a = 0; a < nk; ++a) {
+    const auto& v = seen[static_cast<std::size_t>(a)];
+    if (static_cast<int>(v.size()) < settings_.bundle_min_scale_samples) continue;
+    std::vector<double> ratios;
+    ratios.reserve(v.size());
+    for (const Seen& s : v) ratios.push_back(s.world_depth / s.map_depth);
+    std::nth_element(ratios.begin(), ratios.begin() + static_cast<long>(ratios.size() / 2), ratios.end());
+    scale[static_cast<std::size_t>(a)] = ratios[ratios.size() / 2];
+    // The key-frame's depths from this window, over those of earlier windows (each window has its pairs;
+    // a point seen again is as this window has it).
+    Node& n = *nodes_.at(ids[static_cast<std::size_t>(a)]);
+    for (const Seen& s : v)
+      n.bundle_depths[s.feature] = {s.map_depth, static_cast<float>(s.world_depth / scale[static_cast<std::size_t>(a)])};
+  }
+  const int last = nk - 1;
+  if (!(scale[static_cast<std::size_t>(last)] > 0)) return 0;
+  const geometry::Sim3 S_w_k = geometry::Sim3::fromSE3(r.T_w_c[static_cast<std::size_t>(last)], scale[static_cast<std::size_t>(last)]);
+  int edges = 0;
+  for (int a = 0; a < last; ++a) {
+    if (!(scale[static_cast<std::size_t>(a)] > 0) || !pair_inliers_.count({ids[static_cast<std::size_t>(a)], k.id}))
+      continue;
+    const geometry::Sim3 S_w_j = geometry::Sim3::fromSE3(r.T_w_c[static_cast<std::size_t>(a)], scale[static_cast<std::size_t>(a)]);
+    geometry::Sim3 S_j_k = S_w_j.inverse() * S_w_k;
+    if (!settings_.optimise_scale) S_j_k = geometry::Sim3::fromSE3(S_j_k.toSE3());
+    addEdge(*nodes_.at(ids[static_cast<std::size_t>(a)]), k, S_j_k, settings_.bundle_sigma_translation,
+            settings_.bundle_sigma_rotation, settings_.bundle_sigma_log_scale, true);
+    ++edges;
+  }
+  return edges;
 }
 
 void KeyframeGraph::addEdge(const Node& from, const Node& to, const geometry::Sim3& S_from_to, double sigma_t,
@@ -252,12 +398,16 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
                 std::to_string(feature_image.rows) + " (8-bit grey expected), earlier ones " +
                 std::to_string(feature_camera_->width()) + "x" + std::to_string(feature_camera_->height()));
   loop::LoopDetector::Features features = loops_.extract(feature_image, r.depth_m, *feature_camera_);
+  matches_.clear();
 
   const auto existing = nodes_.find(r.id);
   if (existing != nodes_.end()) {
     // Reported again (it was active once more after a recovery): newer depth, same place in the graph.
     existing->second = std::move(node);
     loops_.add(r.id, std::move(features));
+    // New features, new indices: its matches with others no longer apply.
+    for (auto it = pair_inliers_.begin(); it != pair_inliers_.end();)
+      it = it->first.first == r.id || it->first.second == r.id ? pair_inliers_.erase(it) : std::next(it);
     return;
   }
   Node& k = *node;
@@ -285,7 +435,9 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
   // translation stays the odometry's (the essential matrix's direction is noisier on 7-Scenes: 18 degrees
   // median error between successive key-frames, the odometry's 14).
   double tracking_sigma_rotation = settings_.tracking_sigma_rotation;
-  const std::optional<geometry::SO3> R_p_k = featureRotation(k, *parent, features, T_p_k.so3());
+  const std::optional<geometry::SO3> R_p_k =
+      settings_.feature_rotations ? featureRotation(k, *parent, featureMatches(parent->id, features), T_p_k.so3())
+                                  : std::nullopt;
   if (R_p_k) {
     S_p_k = geometry::Sim3(*R_p_k, T_p_k.translation(), 1.0 / rho);
     tracking_sigma_rotation = settings_.feature_sigma_rotation;
@@ -306,12 +458,24 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
       const Node& j = *(--it)->second;
       if (j.id == parent->id) continue;
       const geometry::Sim3 S_j_k = graph_.pose(j.id).inverse() * graph_.pose(k.id);
-      const std::optional<geometry::SO3> R_j_k = featureRotation(k, j, features, S_j_k.so3());
+      if (!settings_.feature_rotations) break;
+      const std::optional<geometry::SO3> R_j_k = featureRotation(k, j, featureMatches(j.id, features), S_j_k.so3());
       if (!R_j_k) continue;
       addEdge(j, k, geometry::Sim3(*R_j_k, S_j_k.translation(), S_j_k.scale()), settings_.rotation_edge_sigma_loose,
               settings_.feature_sigma_rotation, settings_.rotation_edge_sigma_loose, true);
       ++rotation_edges;
     }
+  }
+
+  int bundle_edges = 0;
+  {
+    const auto t0 = std::chrono::steady_clock::now();
+    bundle_edges = bundleEdges(k, features);
+    const double bundle_s = seconds(t0);
+    std::lock_guard<std::mutex> lock(mutex_);
+    stats_.bundle_s += bundle_s;
+    if (bundle_edges > 0) ++stats_.bundle_adjustments;
+    stats_.bundle_edges += bundle_edges;
   }
 
   // Older key-frames with a similar view, by the graph's current poses.
@@ -372,7 +536,7 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
 
   optimize::PoseGraphResult result;
   double optimise_s = 0;
-  if (view_edges + loop_edges + rotation_edges > 0) {
+  if (view_edges + loop_edges + rotation_edges + bundle_edges > 0) {
     optimize::PoseGraphSettings gs = settings_.graph;
     gs.optimise_scale = settings_.optimise_scale;
     const auto t0 = std::chrono::steady_clock::now();
@@ -390,7 +554,7 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
   stats_.loop_candidates += candidates;
   stats_.rejected_alignments += rejected;
   stats_.rejected_edges += result.rejected_edges;
-  if (view_edges + loop_edges + rotation_edges > 0) ++stats_.optimisations;
+  if (view_edges + loop_edges + rotation_edges + bundle_edges > 0) ++stats_.optimisations;
   stats_.optimise_s += optimise_s;
   for (const auto& l : new_loops) stats_.loops.push_back(l);
 }
@@ -422,6 +586,23 @@ data::Trajectory KeyframeGraph::trajectory() const {
 data::Trajectory KeyframeGraph::keyframeTrajectory() const {
   data::Trajectory out;
   for (const auto& [id, n] : nodes_) out.push_back({n->timestamp_s, graph_.pose(id).toSE3()});
+  return out;
+}
+
+std::map<int, std::vector<depth::DepthSample>> KeyframeGraph::bundleDepthSamples() const {
+  std::map<int, std::vector<depth::DepthSample>> out;
+  if (!feature_camera_) return out;
+  const float w = static_cast<float>(feature_camera_->width()), h = static_cast<float>(feature_camera_->height());
+  for (const auto& [id, n] : nodes_) {
+    const loop::LoopDetector::Features* f = loops_.features(id);
+    if (!f || n->bundle_depths.empty()) continue;
+    auto& v = out[id];
+    for (const auto& [feature, depths] : n->bundle_depths) {
+      if (feature < 0 || feature >= static_cast<int>(f->pixels.size())) continue;
+      const cv::Point2f& px = f->pixels[static_cast<std::size_t>(feature)];
+      v.push_back({Eigen::Vector2f((px.x + 0.5f) / w, (px.y + 0.5f) / h), depths.first, depths.second});
+    }
+  }
   return out;
 }
 

@@ -7,6 +7,9 @@
 //  - edges to older key-frames with a similar view (a small relative pose in the graph), each measured by
 //    direct alignment of the two key-frames both ways, kept only when the two directions agree;
 //  - loop edges to older key-frames found by appearance (loop/loop_detector.h), verified the same way;
+//  - edges to the other key-frames of a window of the newest ones, from a bundle adjustment of their
+//    features (optimize/bundle_adjustment.h), whose points also give each key-frame's depth at them
+//    (bundleDepthSamples(), for depth/depth_correction.h);
 // and the graph is optimised after each key-frame that brought a view or loop edge.
 // The odometry is not disturbed: each frame keeps its pose relative to the key-frame it was tracked against
 // and is re-placed with it (trajectory()). The key-frame work runs on a thread of its own, fed through a
@@ -23,9 +26,11 @@
 
 #include "cnnslam/camera/pinhole_camera.h"
 #include "cnnslam/data/trajectory.h"
+#include "cnnslam/depth/depth_correction.h"
 #include "cnnslam/geometry/sim3.h"
 #include "cnnslam/image/pyramid.h"
 #include "cnnslam/loop/loop_detector.h"
+#include "cnnslam/optimize/bundle_adjustment.h"
 #include "cnnslam/optimize/pose_graph.h"
 #include "cnnslam/publish/output_sink.h"
 #include "cnnslam/tracking/direct_tracker.h"
@@ -70,6 +75,20 @@ struct KeyframeGraphSettings {
   double feature_max_deviation_deg = 5.0;
   double feature_sigma_rotation = 0.005;
   double rotation_edge_sigma_loose = 1.0;  // translation (relative to the mean depth) and log scale
+  // Bundle adjustment (optimize/bundle_adjustment.h) over the newest bundle_window key-frames, by their
+  // features' essential-matrix inliers, each point's depth held to the network's: edges from the new
+  // key-frame to the others in the window it has matches with. Direct tracking on CNN depth gets the
+  // direction of travel between key-frames 14 degrees wrong (median, 7-Scenes) and its length 0.3-3 times;
+  // points seen from several key-frames fix both. 0 or 1: off.
+  int bundle_window = 5;
+  int bundle_fixed = 1;                // oldest key-frames of the window held where the graph has them
+  int bundle_min_inliers = 60;         // observations left after the outlier pass for the result to count
+  int bundle_min_scale_samples = 20;   // points with a network depth in a key-frame to measure its scale
+  // The scale is left to the tracking edges' depth ratios (a loose log-scale sigma): the bundle's scale of
+  // a key-frame (a median over its points) wanders, 3% in five key-frames on the renders; on 7-Scenes ATE
+  // Sim(3) over five key-frame spacings is 0.109 m with a log-scale sigma of 0.03, 0.085 m with 1.
+  double bundle_sigma_translation = 0.01, bundle_sigma_rotation = 0.005, bundle_sigma_log_scale = 1.0;
+  optimize::BundleSettings bundle;
   int queue_capacity = 8;              // key-frames waiting for the worker before the frame thread waits
   optimize::PoseGraphSettings graph;
   loop::LoopDetectorSettings loop;
@@ -80,6 +99,8 @@ struct KeyframeGraphStats {
   int tracking_edges = 0, view_edges = 0, loop_edges = 0;
   int feature_rotations = 0;                   // tracking edges whose rotation is the features'
   int rotation_edges = 0;                      // rotation-only edges from features
+  int bundle_adjustments = 0, bundle_edges = 0;  // windows solved and usable, edges from them
+  double bundle_s = 0;                         // worker time in the bundle adjustments (Ceres and set-up)
   int view_attempts = 0, loop_candidates = 0;  // alignments tried
   int rejected_alignments = 0;                 // directions disagreed or tracking failed
   int rejected_edges = 0;                      // taken out by the optimiser as inconsistent
@@ -109,6 +130,9 @@ class KeyframeGraph : public publish::OutputSink {
   std::map<int, geometry::Sim3> keyframePoses() const;
   data::Trajectory trajectory() const;
   data::Trajectory keyframeTrajectory() const;
+  // After finish(): per key-frame, its depth where the bundle adjustment placed points it sees (in its own
+  // depth units, the median ratio to its depth map divided out), beside its depth map's there.
+  std::map<int, std::vector<depth::DepthSample>> bundleDepthSamples() const;
   KeyframeGraphStats stats() const;
 
  private:
@@ -119,6 +143,8 @@ class KeyframeGraph : public publish::OutputSink {
     cv::Mat depth_m, gray8;
     std::unique_ptr<image::Pyramid> pyramid;
     tracking::ReferenceFrame reference;
+    // Feature -> (its depth map's depth, the bundle adjustment's in the same units); the latest window's.
+    std::map<int, std::pair<float, float>> bundle_depths;
   };
   struct FrameRecord {
     double timestamp_s = 0;
@@ -140,8 +166,13 @@ class KeyframeGraph : public publish::OutputSink {
   // the two depth maps agree on the ratio both ways.
   std::optional<geometry::Sim3> loopMeasurement(const Node& a, const Node& b, const geometry::SE3& T_b_a) const;
   // k's rotation from j (R_j_k) by their features, when there is one near R_j_k_expected.
-  std::optional<geometry::SO3> featureRotation(const Node& k, const Node& j, const loop::LoopDetector::Features& features,
+  std::optional<geometry::SO3> featureRotation(const Node& k, const Node& j,
+                                               const std::optional<loop::FeatureMatches>& matches,
                                                const geometry::SO3& R_j_k_expected) const;
+  // k's features matched with an older key-frame's (the essential matrix's inliers), computed once per pair.
+  const std::optional<loop::FeatureMatches>& featureMatches(int j, const loop::LoopDetector::Features& features);
+  // The bundle adjustment over the window ending at the new key-frame k; adds its edges, returns how many.
+  int bundleEdges(const Node& k, const loop::LoopDetector::Features& features);
   void addEdge(const Node& from, const Node& to, const geometry::Sim3& S_from_to, double sigma_t, double sigma_r,
                double sigma_s, bool removable);
 
@@ -160,6 +191,9 @@ class KeyframeGraph : public publish::OutputSink {
   std::map<int, std::unique_ptr<Node>> nodes_;
   optimize::PoseGraph graph_;
   loop::LoopDetector loops_;
+  // Inlier matches (newer's feature, older's feature) by (older id, newer id), for the bundle windows.
+  std::map<std::pair<int, int>, std::vector<std::pair<int, int>>> pair_inliers_;
+  std::map<int, std::optional<loop::FeatureMatches>> matches_;  // the key-frame in process()'s, by older id
 
   mutable std::mutex mutex_;  // guards the queue, stats_, error_, busy_, stop_
   std::condition_variable wake_, done_;

@@ -1,0 +1,113 @@
+#include "cnnslam/depth/depth_correction.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Cholesky>
+
+#include "cnnslam/util/error.h"
+
+namespace cnnslam::depth {
+namespace {
+// The four nodes around (u, v) and their bilinear weights.
+struct Stencil {
+  int index[4];
+  double weight[4];
+};
+Stencil stencil(int gx, int gy, float u, float v) {
+  const double x = std::clamp(static_cast<double>(u), 0.0, 1.0) * gx, y = std::clamp(static_cast<double>(v), 0.0, 1.0) * gy;
+  const int x0 = std::min(static_cast<int>(x), gx - 1), y0 = std::min(static_cast<int>(y), gy - 1);
+  const double fx = x - x0, fy = y - y0;
+  const int w = gx + 1;
+  return {{y0 * w + x0, y0 * w + x0 + 1, (y0 + 1) * w + x0, (y0 + 1) * w + x0 + 1},
+          {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy}};
+}
+}  // namespace
+
+DepthCorrection::DepthCorrection(int grid_x, int grid_y, Eigen::VectorXd node_log_ratio)
+    : gx_(grid_x), gy_(grid_y), nodes_(std::move(node_log_ratio)) {
+  if (gx_ < 1 || gy_ < 1 || nodes_.size() != (gx_ + 1) * (gy_ + 1))
+    throw Error("depth correction: the grid needs at least one cell and one value per node");
+}
+
+double DepthCorrection::logRatio(float u, float v) const {
+  const Stencil s = stencil(gx_, gy_, u, v);
+  double f = 0;
+  for (int k = 0; k < 4; ++k) f += s.weight[k] * nodes_[s.index[k]];
+  return f;
+}
+
+cv::Mat DepthCorrection::apply(const cv::Mat& depth) const {
+  CV_Assert(depth.type() == CV_32FC1);
+  cv::Mat out(depth.size(), CV_32FC1);
+  for (int y = 0; y < depth.rows; ++y) {
+    const float* in = depth.ptr<float>(y);
+    float* o = out.ptr<float>(y);
+    const float v = (y + 0.5f) / depth.rows;
+    for (int x = 0; x < depth.cols; ++x) {
+      const float d = in[x];
+      o[x] = d > 0 && std::isfinite(d) ? d * static_cast<float>(std::exp(logRatio((x + 0.5f) / depth.cols, v))) : d;
+    }
+  }
+  return out;
+}
+
+std::optional<DepthCorrection> fitDepthCorrection(const std::vector<DepthSample>& samples,
+                                                  const DepthCorrectionSettings& settings) {
+  if (settings.grid_x < 1 || settings.grid_y < 1 || !(settings.huber_log > 0) || settings.smoothness < 0)
+    throw Error("depth correction: grid, Huber threshold and smoothness must be positive");
+  std::vector<Stencil> stencils;
+  std::vector<double> y;
+  for (const DepthSample& s : samples) {
+    if (!(s.network_depth > 0 && s.depth > 0) || !std::isfinite(s.network_depth) || !std::isfinite(s.depth)) continue;
+    stencils.push_back(stencil(settings.grid_x, settings.grid_y, s.uv.x(), s.uv.y()));
+    y.push_back(std::log(static_cast<double>(s.depth) / s.network_depth));
+  }
+  const int m = static_cast<int>(y.size());
+  if (m < settings.min_samples) return std::nullopt;
+  const int w = settings.grid_x + 1, h = settings.grid_y + 1, n = w * h;
+  // Smoothness scaled with the samples, so its meaning does not change with their number; a small pull
+  // towards no correction keeps nodes far from every sample defined.
+  const double lambda = settings.smoothness * m / n, ridge = 1e-3 * m / n;
+  Eigen::MatrixXd S = Eigen::MatrixXd::Zero(n, n);
+  auto second_difference = [&](int a, int b, int c) {
+    const int idx[3] = {a, b, c};
+    const double coef[3] = {1, -2, 1};
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) S(idx[i], idx[j]) += lambda * coef[i] * coef[j];
+  };
+  for (int r = 0; r < h; ++r)
+    for (int c = 1; c + 1 < w; ++c) second_difference(r * w + c - 1, r * w + c, r * w + c + 1);
+  for (int c = 0; c < w; ++c)
+    for (int r = 1; r + 1 < h; ++r) second_difference((r - 1) * w + c, r * w + c, (r + 1) * w + c);
+  S.diagonal().array() += ridge;
+
+  Eigen::VectorXd f = Eigen::VectorXd::Zero(n);
+  std::vector<double> weight(static_cast<std::size_t>(m), 1.0);
+  for (int it = 0; it < std::max(1, settings.iterations); ++it) {
+    Eigen::MatrixXd A = S;
+    Eigen::VectorXd b = Eigen::VectorXd::Zero(n);
+    for (int i = 0; i < m; ++i) {
+      const Stencil& s = stencils[static_cast<std::size_t>(i)];
+      const double wi = weight[static_cast<std::size_t>(i)];
+      for (int p = 0; p < 4; ++p) {
+        b[s.index[p]] += wi * s.weight[p] * y[static_cast<std::size_t>(i)];
+        for (int q = 0; q < 4; ++q) A(s.index[p], s.index[q]) += wi * s.weight[p] * s.weight[q];
+      }
+    }
+    f = A.ldlt().solve(b);
+    // Huber weights from the residuals of this round.
+    for (int i = 0; i < m; ++i) {
+      const Stencil& s = stencils[static_cast<std::size_t>(i)];
+      double fi = 0;
+      for (int p = 0; p < 4; ++p) fi += s.weight[p] * f[s.index[p]];
+      const double r = std::abs(fi - y[static_cast<std::size_t>(i)]);
+      weight[static_cast<std::size_t>(i)] = r <= settings.huber_log ? 1.0 : settings.huber_log / r;
+    }
+  }
+  if (!f.allFinite()) return std::nullopt;
+  f = f.cwiseMax(-settings.max_log_correction).cwiseMin(settings.max_log_correction);
+  return DepthCorrection(settings.grid_x, settings.grid_y, f);
+}
+
+}  // namespace cnnslam::depth

@@ -1,0 +1,82 @@
+#include "cnnslam/depth/depth_correction.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "cnnslam/util/error.h"
+
+namespace cnnslam::depth {
+namespace {
+
+// A scene 2-4 m away whose network depth is off by a smooth factor (tilted and bent, up to about 50%).
+double trueDepth(double u, double v) { return 2.0 + 2.0 * u + 0.5 * std::sin(3.0 * v); }
+double errorFactor(double u, double v) { return std::exp(0.4 * u - 0.3 * v + 0.3 * (u - 0.5) * (u - 0.5)); }
+
+double shareWithin10(const cv::Mat& depth) {
+  int good = 0;
+  for (int y = 0; y < depth.rows; ++y)
+    for (int x = 0; x < depth.cols; ++x) {
+      const double t = trueDepth((x + 0.5) / depth.cols, (y + 0.5) / depth.rows);
+      good += std::abs(depth.at<float>(y, x) - t) / t < 0.1;
+    }
+  return static_cast<double>(good) / depth.total();
+}
+
+TEST(DepthCorrection, ASmoothErrorOfTheNetworkIsRemovedByAFewHundredSamplesWithOutliers) {
+  cv::Mat network(60, 80, CV_32FC1);
+  for (int y = 0; y < network.rows; ++y)
+    for (int x = 0; x < network.cols; ++x) {
+      const double u = (x + 0.5) / network.cols, v = (y + 0.5) / network.rows;
+      network.at<float>(y, x) = static_cast<float>(trueDepth(u, v) * errorFactor(u, v));
+    }
+  network.at<float>(5, 5) = 0;  // unknown stays unknown
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  std::normal_distribution<double> noise(0.0, 0.03);
+  std::vector<DepthSample> samples;
+  for (int i = 0; i < 300; ++i) {
+    const double u = uni(rng), v = uni(rng);
+    DepthSample s;
+    s.uv = Eigen::Vector2f(static_cast<float>(u), static_cast<float>(v));
+    s.network_depth = static_cast<float>(trueDepth(u, v) * errorFactor(u, v));
+    // One in ten a wrong match: anywhere between half and twice the depth.
+    const double wrong = i % 10 == 0 ? std::exp(uni(rng) * 1.4 - 0.7) : 1.0;
+    s.depth = static_cast<float>(trueDepth(u, v) * std::exp(noise(rng)) * wrong);
+    samples.push_back(s);
+  }
+  const auto c = fitDepthCorrection(samples);
+  ASSERT_TRUE(c.has_value());
+  cv::Mat corrected = c->apply(network);
+  EXPECT_EQ(corrected.at<float>(5, 5), 0.0f);
+  network.at<float>(5, 5) = corrected.at<float>(5, 5) = static_cast<float>(trueDepth(5.5 / 80, 5.5 / 60));
+  const double before = shareWithin10(network), after = shareWithin10(corrected);
+  EXPECT_LT(before, 0.5);
+  EXPECT_GT(after, 0.97);
+}
+
+TEST(DepthCorrection, TooFewSamplesGiveNone) {
+  std::vector<DepthSample> samples(30, DepthSample{Eigen::Vector2f(0.5f, 0.5f), 1.0f, 1.1f});
+  EXPECT_FALSE(fitDepthCorrection(samples).has_value());
+  samples.resize(60, DepthSample{Eigen::Vector2f(0.2f, 0.7f), 1.0f, std::nanf("")});  // NaNs do not count
+  EXPECT_FALSE(fitDepthCorrection(samples).has_value());
+}
+
+TEST(DepthCorrection, ThePullTowardsNoCorrectionIsSmallAndTheClampHolds) {
+  // Every sample says twice the depth: the field follows up to its clamp.
+  std::vector<DepthSample> samples;
+  for (int i = 0; i < 100; ++i)
+    samples.push_back({Eigen::Vector2f((i % 10 + 0.5f) / 10, (i / 10 + 0.5f) / 10), 1.0f, 1.3f});
+  const auto c = fitDepthCorrection(samples);
+  ASSERT_TRUE(c.has_value());
+  EXPECT_NEAR(std::exp(c->logRatio(0.5f, 0.5f)), 1.3, 0.01);
+  for (auto& s : samples) s.depth = 5.0f;
+  EXPECT_NEAR(fitDepthCorrection(samples)->logRatio(0.3f, 0.6f), DepthCorrectionSettings{}.max_log_correction, 1e-9);
+  DepthCorrectionSettings bad;
+  bad.grid_x = 0;
+  EXPECT_THROW(fitDepthCorrection(samples, bad), Error);
+}
+
+}  // namespace
+}  // namespace cnnslam::depth
