@@ -284,6 +284,7 @@ RunOutcome runPipeline(const RunArgs& args) {
                     {"rotation_edges", gs.rotation_edges},
                     {"bundle_adjustments", gs.bundle_adjustments},
                     {"bundle_edges", gs.bundle_edges},
+                    {"bundle_edges_rejected", gs.bundle_edges_rejected},
                     {"bundle_s", gs.bundle_s},
                     {"depth_corrections", corrections.size()},
                     {"view_alignments_tried", gs.view_attempts},

@@ -344,16 +344,27 @@ int KeyframeGraph::bundleEdges(const Node& k, const loop::LoopDetector::Features
   const int last = nk - 1;
   if (!(scale[static_cast<std::size_t>(last)] > 0)) return 0;
   const geometry::Sim3 S_w_k = geometry::Sim3::fromSE3(r.T_w_c[static_cast<std::size_t>(last)], scale[static_cast<std::size_t>(last)]);
-  int edges = 0;
+  int edges = 0, rejected = 0;
   for (int a = 0; a < last; ++a) {
     if (!(scale[static_cast<std::size_t>(a)] > 0) || !pair_inliers_.count({ids[static_cast<std::size_t>(a)], k.id}))
       continue;
     const geometry::Sim3 S_w_j = geometry::Sim3::fromSE3(r.T_w_c[static_cast<std::size_t>(a)], scale[static_cast<std::size_t>(a)]);
     geometry::Sim3 S_j_k = S_w_j.inverse() * S_w_k;
+    // The two key-frames' own essential matrix must agree on the rotation: a window that went wrong (few
+    // or wrong matches after a tracking failure) would otherwise turn the graph (10 degrees on 7-Scenes).
+    const auto& m = featureMatches(ids[static_cast<std::size_t>(a)], features);
+    if (!m || angleDeg(m->pose.T_query_candidate.so3() * S_j_k.so3()) > settings_.bundle_max_rotation_from_pair_deg) {
+      ++rejected;
+      continue;
+    }
     if (!settings_.optimise_scale) S_j_k = geometry::Sim3::fromSE3(S_j_k.toSE3());
     addEdge(*nodes_.at(ids[static_cast<std::size_t>(a)]), k, S_j_k, settings_.bundle_sigma_translation,
             settings_.bundle_sigma_rotation, settings_.bundle_sigma_log_scale, true);
     ++edges;
+  }
+  if (rejected > 0) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stats_.bundle_edges_rejected += rejected;
   }
   return edges;
 }

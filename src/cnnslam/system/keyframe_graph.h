@@ -81,6 +81,7 @@ struct KeyframeGraphSettings {
   // direction of travel between key-frames 14 degrees wrong (median, 7-Scenes) and its length 0.3-3 times;
   // points seen from several key-frames fix both. 0 or 1: off.
   int bundle_window = 5;
+  double bundle_max_rotation_from_pair_deg = 3.0;  // an edge's rotation against the pair's essential matrix
   int bundle_fixed = 1;                // oldest key-frames of the window held where the graph has them
   int bundle_min_inliers = 60;         // observations left after the outlier pass for the result to count
   int bundle_min_scale_samples = 20;   // points with a network depth in a key-frame to measure its scale
@@ -100,6 +101,7 @@ struct KeyframeGraphStats {
   int feature_rotations = 0;                   // tracking edges whose rotation is the features'
   int rotation_edges = 0;                      // rotation-only edges from features
   int bundle_adjustments = 0, bundle_edges = 0;  // windows solved and usable, edges from them
+  int bundle_edges_rejected = 0;               // their rotation disagreed with the pair's essential matrix
   double bundle_s = 0;                         // worker time in the bundle adjustments (Ceres and set-up)
   int view_attempts = 0, loop_candidates = 0;  // alignments tried
   int rejected_alignments = 0;                 // directions disagreed or tracking failed
