@@ -161,7 +161,9 @@ TEST(KeyframeGraph, BundleAdjustmentRemovesMostOfADriftInRotationAndDirectionOfT
   feed(graph, orbit(), odometry);
   const system::KeyframeGraphStats stats = graph.stats();
   EXPECT_GE(stats.bundle_adjustments, 25);
-  EXPECT_GE(stats.bundle_edges, 50);  // the renders' features match two key-frames back, rarely more
+  // The renders' features match two key-frames back, rarely more; some edges disagree with the pairs'
+  // essential matrices (whose rotations are 0.2-2 degrees off here) and are left out.
+  EXPECT_GE(stats.bundle_edges, 40);
   double rotation_before = 0, rotation_after = 0, position_before = 0, position_after = 0;
   for (const auto& [id, S] : graph.keyframePoses()) {
     const geometry::SE3& t = truth[static_cast<std::size_t>(id)];
