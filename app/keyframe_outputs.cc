@@ -65,6 +65,7 @@ void KeyframeOutputs::onKeyframe(const publish::KeyframeReport& r) {
     }
   }
   io::writeDepthPng(base.string() + "_depth.png", r.depth_m, depth_factor_);
+  written_.insert(r.id);
   if (!r.depth_var_m2.empty()) {
     cv::Mat sigma;
     cv::sqrt(cv::max(r.depth_var_m2, 0.0f), sigma);
@@ -76,17 +77,20 @@ void KeyframeOutputs::onKeyframe(const publish::KeyframeReport& r) {
 
 void KeyframeOutputs::applyDepthCorrections(const std::map<int, depth::DepthCorrection>& corrections) {
   for (const auto& [id, c] : corrections) {
-    const auto it = maps_.find(id);
-    if (it == maps_.end() || it->second.refined_depth.empty()) continue;
-    Maps& m = it->second;
-    m.final_depth = c.apply(m.refined_depth);
+    if (!written_.count(id)) continue;
     char stem[32];
     std::snprintf(stem, sizeof stem, "kf_%06d", id);
     const fs::path base = dir_ / stem;
+    // The maps kept for the evaluation, else the written file (16 bits: 0.2 mm at 5000 per unit).
+    const auto it = maps_.find(id);
+    const cv::Mat refined = it != maps_.end() ? it->second.refined_depth
+                                              : io::readDepthImage(base.string() + "_depth.png", depth_factor_);
+    const cv::Mat corrected = c.apply(refined);
+    if (it != maps_.end()) it->second.final_depth = corrected;
     // The refined depth first, so that a failure between the two leaves both.
-    io::writeDepthPng(base.string() + "_refined.png", m.refined_depth, depth_factor_);
-    io::writeDepthPng(base.string() + "_depth.png", m.final_depth, depth_factor_);
-    util::writeImageAtomic(base.string() + "_depth_color.png", colourDepth(m.final_depth));
+    io::writeDepthPng(base.string() + "_refined.png", refined, depth_factor_);
+    io::writeDepthPng(base.string() + "_depth.png", corrected, depth_factor_);
+    util::writeImageAtomic(base.string() + "_depth_color.png", colourDepth(corrected));
   }
 }
 

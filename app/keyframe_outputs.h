@@ -5,6 +5,7 @@
 // final one, side by side.
 #include <filesystem>
 #include <map>
+#include <set>
 #include <utility>
 #include <nlohmann/json.hpp>
 
@@ -48,6 +49,7 @@ class KeyframeOutputs : public publish::OutputSink {
   bool warned_clipping_ = false;
   std::map<int, Maps> maps_;
   std::map<int, double> keyframe_scales_;
+  std::set<int> written_;  // key-frames whose depth PNG is written
 };
 
 }  // namespace cnnslam::app

@@ -190,7 +190,13 @@ RunOutcome runPipeline(const RunArgs& args) {
     // Rotations from features beat direct tracking's only on a network's depth, which bends them; with the
     // sensor's depth the tracking's are better (RGB-D on 7-Scenes: 0.040 m ATE with them, 0.033 m without).
     graph_settings.feature_rotations = mode == "cnn";
-    if (args.no_bundle) graph_settings.bundle_window = 0;
+    // The bundle adjustment where depth is an estimate; with the sensor's it only adds noise (RGB-D on
+    // 7-Scenes: ATE Sim(3) 0.038 m with it, 0.033 m without).
+    if (args.no_bundle || mode == "sensor") graph_settings.bundle_window = 0;
+    // On a network's depth, direct alignment of two key-frames is bent as the tracking is; with the bundle
+    // adjustment's edges, view-overlap edges only add that (7-Scenes, five key-frame spacings, --sequential:
+    // ATE Sim(3) 0.082 m with two per key-frame, 0.077 m without), and cost the worker time.
+    if (mode == "cnn") graph_settings.view_candidates = 0;
     graph = std::make_unique<system::KeyframeGraph>(odometry.processingCamera(), settings.pyramid_levels,
                                                     settings.tracker, settings.selection, graph_settings);
     sinks.add(graph.get());
@@ -273,8 +279,15 @@ RunOutcome runPipeline(const RunArgs& args) {
       if (!args.no_depth_correction)
         for (const auto& [id, samples] : graph->bundleDepthSamples())
           if (auto c = depth::fitDepthCorrection(samples)) corrections.emplace(id, *c);
-      keyframe_outputs.applyDepthCorrections(corrections);
-      model_outputs.applyDepthCorrections(corrections);
+      std::string correction_error;
+      try {
+        // The model first: it is in memory; the maps' files may fail (a full disk), leaving each file valid.
+        model_outputs.applyDepthCorrections(corrections);
+        keyframe_outputs.applyDepthCorrections(corrections);
+      } catch (const std::exception& e) {
+        correction_error = e.what();
+        spdlog::error("key-frame depth correction: {}", correction_error);
+      }
       const system::KeyframeGraphStats gs = graph->stats();
       graph_json = {{"keyframes", gs.keyframes},
                     {"tracking_edges", gs.tracking_edges},
@@ -287,6 +300,7 @@ RunOutcome runPipeline(const RunArgs& args) {
                     {"bundle_edges_rejected", gs.bundle_edges_rejected},
                     {"bundle_s", gs.bundle_s},
                     {"depth_corrections", corrections.size()},
+                    {"depth_correction_error", correction_error},
                     {"view_alignments_tried", gs.view_attempts},
                     {"loop_candidates", gs.loop_candidates},
                     {"alignments_rejected", gs.rejected_alignments},

@@ -28,6 +28,16 @@ TEST(CliMonocular, SimulatedNetworkOnARenderedSequence) {
   const double final = kd["final"]["run_scale"]["frame_mean"]["correct_share"].get<double>();
   EXPECT_GT(final, network) << "propagation and refinement must add correct depth";
   EXPECT_TRUE(fs::exists(dir / "out" / "keyframes" / "kf_000000_depth.png"));
+  // The bundle adjustment's depth correction: the depth before it kept beside each corrected map, and no
+  // worse than it where the truth is exact.
+  const int corrected = run["pose_graph"]["depth_corrections"].get<int>();
+  EXPECT_GT(corrected, 0);
+  int refined_files = 0;
+  for (const auto& e : fs::directory_iterator(dir / "out" / "keyframes"))
+    refined_files += e.path().filename().string().find("_refined.png") != std::string::npos;
+  EXPECT_EQ(refined_files, corrected);
+  EXPECT_GT(kd["final"]["keyframe_median_scale"]["frame_mean"]["correct_share"].get<double>(),
+            kd["refined"]["keyframe_median_scale"]["frame_mean"]["correct_share"].get<double>() - 0.01);
   // The global model: a PLY with points, summarised in run.json, and on the rendered surfaces.
   EXPECT_GT(run["global_model"]["points"].get<int>(), 5000);
   EXPECT_GT(ev["global_model"]["within_10_percent_share"].get<double>(), 0.8);
