@@ -87,8 +87,11 @@ void KeyframeOutputs::applyDepthCorrections(const std::map<int, depth::DepthCorr
                                               : io::readDepthImage(base.string() + "_depth.png", depth_factor_);
     const cv::Mat corrected = c.apply(refined);
     if (it != maps_.end()) it->second.final_depth = corrected;
-    // The refined depth first, so that a failure between the two leaves both.
-    io::writeDepthPng(base.string() + "_refined.png", refined, depth_factor_);
+    // The refined depth first (its file as written, copied: no second encoding), so that a failure between
+    // the two leaves both.
+    const fs::path refined_png = base.string() + "_refined.png", tmp = base.string() + "_refined.png.tmp";
+    fs::copy_file(base.string() + "_depth.png", tmp, fs::copy_options::overwrite_existing);
+    fs::rename(tmp, refined_png);
     io::writeDepthPng(base.string() + "_depth.png", corrected, depth_factor_);
     util::writeImageAtomic(base.string() + "_depth_color.png", colourDepth(corrected));
   }

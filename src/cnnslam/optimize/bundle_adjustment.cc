@@ -147,7 +147,9 @@ BundleResult bundleAdjust(const std::vector<BundleKeyframe>& keyframes, const st
     ceres::Solver::Options options;
     // Few key-frames, many one-parameter points: the Schur complement is a small dense matrix.
     options.linear_solver_type = ceres::DENSE_SCHUR;
-    options.max_num_iterations = settings.max_iterations;
+    // The second solve starts where the first ended, without its outliers: a few steps finish it.
+    options.max_num_iterations = pass == 0 ? settings.max_iterations : std::max(1, settings.max_iterations / 2);
+    options.function_tolerance = settings.function_tolerance;
     options.num_threads = 1;
     options.logging_type = ceres::SILENT;
     ceres::Solver::Summary summary;

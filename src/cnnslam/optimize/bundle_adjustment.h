@@ -37,7 +37,8 @@ struct BundleSettings {
   double huber_px = 2.0;
   double sigma_log_depth = 0.3; // the network's depth: 20-30% off at most pixels
   double outlier_px = 4.0;      // observations further off than this after a first solve are dropped
-  int max_iterations = 8;       // per solve; 7-Scenes' windows gain nothing from 15 (ATE 0.085 m both)
+  int max_iterations = 8;       // the first solve's (the second's half); 7-Scenes gains nothing from 15
+  double function_tolerance = 1e-4;  // relative cost change that ends a solve (Ceres' default 1e-6)
 };
 
 struct BundleResult {
