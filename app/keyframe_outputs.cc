@@ -17,6 +17,13 @@ KeyframeOutputs::KeyframeOutputs(fs::path dir, double depth_factor, bool keep_fo
     : dir_(std::move(dir)), depth_factor_(depth_factor), keep_(keep_for_evaluation) {}
 
 namespace {
+// DIR/kf_NNNNNN: the stem of a key-frame's files.
+fs::path keyframeBase(const fs::path& dir, int id) {
+  char stem[32];
+  std::snprintf(stem, sizeof stem, "kf_%06d", id);
+  return dir / stem;
+}
+
 // Turbo colours over the 2nd..98th percentile of the valid depths; unknown pixels black.
 cv::Mat colourDepth(const cv::Mat& depth) {
   std::vector<float> v;
@@ -52,9 +59,7 @@ void KeyframeOutputs::onKeyframe(const publish::KeyframeReport& r) {
   std::error_code ec;
   fs::create_directories(dir_, ec);
   util::requireDirectory(dir_, "key-frame folder");
-  char stem[32];
-  std::snprintf(stem, sizeof stem, "kf_%06d", r.id);
-  const fs::path base = dir_ / stem;
+  const fs::path base = keyframeBase(dir_, r.id);
   if (!warned_clipping_) {
     // 16-bit PNGs hold at most 65535 / factor map units; a relative map's units may go beyond.
     const int clipped = cv::countNonZero(r.depth_m > 65535.0 / depth_factor_);
@@ -78,9 +83,7 @@ void KeyframeOutputs::onKeyframe(const publish::KeyframeReport& r) {
 void KeyframeOutputs::applyDepthCorrections(const std::map<int, depth::DepthCorrection>& corrections) {
   for (const auto& [id, c] : corrections) {
     if (!written_.count(id)) continue;
-    char stem[32];
-    std::snprintf(stem, sizeof stem, "kf_%06d", id);
-    const fs::path base = dir_ / stem;
+    const fs::path base = keyframeBase(dir_, id);
     // The maps kept for the evaluation, else the written file (16 bits: 0.2 mm at 5000 per unit).
     const auto it = maps_.find(id);
     const cv::Mat refined = it != maps_.end() ? it->second.refined_depth

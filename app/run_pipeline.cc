@@ -1,5 +1,4 @@
 // The pipeline on one input, for `cnnslam run` and `cnnslam demo` (see run_pipeline.h).
-#include <cstdlib>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 

@@ -37,8 +37,6 @@ class DepthCorrection {
   double logRatio(float u, float v) const;
   // depth (CV_32F, 0 = unknown) multiplied by the field; unknown pixels stay unknown.
   cv::Mat apply(const cv::Mat& depth) const;
-  int gridX() const { return gx_; }
-  int gridY() const { return gy_; }
 
  private:
   int gx_, gy_;

@@ -118,9 +118,9 @@ std::optional<LoopCandidate> LoopDetector::verify(const Matches& m, const Entry&
 
 std::optional<LoopCandidate> LoopDetector::relativePose(const Features& query, int id,
                                                         const camera::PinholeCamera& camera) const {
-  const auto it = entries_.find(id);
-  if (it == entries_.end()) return std::nullopt;
-  return verify(match(query, id, it->second, settings_.features), it->second, camera);
+  const std::optional<FeatureMatches> m = inlierMatches(query, id, camera);
+  if (!m) return std::nullopt;
+  return m->pose;
 }
 
 std::optional<FeatureMatches> LoopDetector::inlierMatches(const Features& query, int id,

@@ -299,9 +299,8 @@ int KeyframeGraph::bundleEdges(const Node& k, const loop::LoopDetector::Features
                 k.id, nk, points.size(), r.inliers, observations.size(), r.initial_rms_px, r.final_rms_px);
   if (!r.usable || r.inliers < settings_.bundle_min_inliers) return 0;
 
-  // Each key-frame's scale (world units per its depth units): the points' depths in it over its own
-  // network depths there, a median.
-  // (feature, its depth map's depth, the bundle's depth in world units) per key-frame.
+  // Each key-frame's scale (world units per its depth units): the median of the points' depths in it over
+  // its depth map's there. Per key-frame: (feature, its depth map's depth, the bundle's in world units).
   struct Seen {
     int feature;
     float map_depth, world_depth;
@@ -346,14 +345,14 @@ int KeyframeGraph::bundleEdges(const Node& k, const loop::LoopDetector::Features
   const geometry::Sim3 S_w_k = geometry::Sim3::fromSE3(r.T_w_c[static_cast<std::size_t>(last)], scale[static_cast<std::size_t>(last)]);
   int edges = 0, rejected = 0;
   for (int a = 0; a < last; ++a) {
-    if (!(scale[static_cast<std::size_t>(a)] > 0) || !pair_inliers_.count({ids[static_cast<std::size_t>(a)], k.id}))
-      continue;
+    if (!(scale[static_cast<std::size_t>(a)] > 0)) continue;
     const geometry::Sim3 S_w_j = geometry::Sim3::fromSE3(r.T_w_c[static_cast<std::size_t>(a)], scale[static_cast<std::size_t>(a)]);
     geometry::Sim3 S_j_k = S_w_j.inverse() * S_w_k;
     // The two key-frames' own essential matrix must agree on the rotation: a window that went wrong (few
     // or wrong matches after a tracking failure) would otherwise turn the graph (10 degrees on 7-Scenes).
     const auto& m = featureMatches(ids[static_cast<std::size_t>(a)], features);
-    if (!m || angleDeg(m->pose.T_query_candidate.so3() * S_j_k.so3()) > settings_.bundle_max_rotation_from_pair_deg) {
+    if (!m) continue;  // no matches with k: the window's other pairs placed it
+    if (angleDeg(m->pose.T_query_candidate.so3() * S_j_k.so3()) > settings_.bundle_max_rotation_from_pair_deg) {
       ++rejected;
       continue;
     }
