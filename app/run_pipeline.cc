@@ -124,6 +124,8 @@ RunOutcome runPipeline(const RunArgs& args) {
   if (mode == "simulated" && (!dataset || !dataset->hasDepth()))
     throw Error(source->describe() + ": --depth-source simulated degrades the dataset's exact depth, and this "
                 "input has none");
+  // With a network, the dataset's depth is read only for the evaluation, at the key-frames, after the run.
+  if (dataset) dataset->setStreamDepth(mode != "cnn");
   system::CnnDepthSettings cnn_settings;
   cnn_settings.propagate = !args.no_propagation;
   cnn_settings.consistency_uncertainty = !args.no_uncertainty;
@@ -213,6 +215,7 @@ RunOutcome runPipeline(const RunArgs& args) {
   const size_t total = dataset ? dataset->size() : 0;
   Progress progress(total, !args.no_progress && ::isatty(STDERR_FILENO));
   const auto start = std::chrono::steady_clock::now();
+  const double cpu_start_s = util::processCpuSeconds();
   std::string ended = "completed";
   try {
     while (!g_interrupted) {
@@ -257,6 +260,7 @@ RunOutcome runPipeline(const RunArgs& args) {
   }
   progress.finish();
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double cpu_s = util::processCpuSeconds() - cpu_start_s;
 
   // The pose graph's trajectory: every frame re-placed with its key-frame's optimised pose. If the graph
   // failed, the odometry's trajectory stands, and run.json says so.
@@ -380,6 +384,7 @@ RunOutcome runPipeline(const RunArgs& args) {
     stages[name] = {{"total_s", total / 1000.0}, {"median_ms", median(v)}};
   }
   run["timing"] = {{"wall_s", wall_s},
+                   {"cpu_s", cpu_s},  // all threads, the run itself (the evaluation after it not counted)
                    {"fps", wall_s > 0 ? stats.frames / wall_s : 0.0},
                    {"tracking_ms_median", median(tracking_ms)},
                    {"stages", stages},

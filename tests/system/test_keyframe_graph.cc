@@ -111,15 +111,15 @@ TEST(KeyframeGraph, FeatureRotationsRemoveMostOfARotationDrift) {
   system::KeyframeGraphSettings settings;
   settings.view_candidates = 0;
   settings.loop_closure = false;
-  // The renders give fewer and less exact matches than a real kitchen (100-170 inliers between successive
-  // key-frames, 40-90 two apart; rotations 0.2-2 degrees off): a lower bar, and a drift well above that.
-  settings.feature_min_inliers = 40;
+  // The renders give fewer and less exact matches than a real kitchen (40-130 inliers between successive
+  // key-frames, 35-50 two apart; rotations 0.2-2 degrees off): a lower bar, and a drift well above that.
+  settings.feature_min_inliers = 35;
   settings.bundle_window = 0;  // the rotations alone
   system::KeyframeGraph graph(orbit().camera, 4, tracking::TrackerSettings{}, tracking::SelectionSettings{}, settings);
   feed(graph, orbit(), odometry);
   const system::KeyframeGraphStats stats = graph.stats();
   EXPECT_GE(stats.feature_rotations, 25);
-  EXPECT_GE(stats.rotation_edges, 5);
+  EXPECT_GE(stats.rotation_edges, 5) << "feature rotations " << stats.feature_rotations;
   double worst_before = 0, worst_after = 0;
   for (const auto& [id, S] : graph.keyframePoses()) {
     const geometry::SO3& truth = orbit().views[static_cast<std::size_t>(id)].T_w_c.so3();

@@ -14,7 +14,7 @@ data::Trajectory Dataset::groundTruth() const {
 
 std::optional<data::Frame> Dataset::next() {
   if (cursor_ >= size()) return std::nullopt;
-  return frame(cursor_++);
+  return load(cursor_++, stream_depth_);
 }
 
 }  // namespace cnnslam::io

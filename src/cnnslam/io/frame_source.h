@@ -27,17 +27,25 @@ class Dataset : public FrameSource {
  public:
   virtual size_t size() const = 0;
   // Loads frame i (image, depth when present, ground truth when present). Throws cnnslam::Error naming the file.
-  virtual data::Frame frame(size_t i) const = 0;
+  data::Frame frame(size_t i) const { return load(i, true); }
   virtual bool hasDepth() const = 0;
   virtual bool hasGroundTruth() const = 0;
   // Ground-truth camera-to-world poses at the frames' timestamps (only frames that have one).
   virtual data::Trajectory groundTruth() const;
 
+  // The frames in order; their depth only while streamDepth is on (the default). A monocular run needs the
+  // dataset's depth only at its key-frames, afterwards, for the evaluation: reading every frame's 16-bit PNG
+  // cost about 5% of the run's CPU on 7-Scenes.
   std::optional<data::Frame> next() override;
+  void setStreamDepth(bool on) { stream_depth_ = on; }
   void rewind() { cursor_ = 0; }
+
+ protected:
+  virtual data::Frame load(size_t i, bool with_depth) const = 0;
 
  private:
   size_t cursor_ = 0;
+  bool stream_depth_ = true;
 };
 
 struct DatasetOptions {

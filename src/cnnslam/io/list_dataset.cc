@@ -24,7 +24,7 @@ ListDataset::ListDataset(std::string format, std::filesystem::path root, camera:
   }
 }
 
-data::Frame ListDataset::frame(size_t i) const {
+data::Frame ListDataset::load(size_t i, bool with_depth) const {
   if (i >= entries_.size()) throw Error(root_, "frame index " + std::to_string(i) + " out of range");
   const FrameEntry& e = entries_[i];
   data::Frame f;
@@ -36,7 +36,7 @@ data::Frame ListDataset::frame(size_t i) const {
     throw Error(e.image, "image is " + std::to_string(f.image_bgr.cols) + "x" + std::to_string(f.image_bgr.rows) +
                              ", the camera is " + std::to_string(camera_.width()) + "x" +
                              std::to_string(camera_.height()));
-  if (load_depth_ && !e.depth.empty())
+  if (with_depth && load_depth_ && !e.depth.empty())
     f.depth_m = readDepthImage(e.depth, depth_factor_, f.image_bgr.size());
   f.T_w_c_gt = e.T_w_c_gt;
   return f;

@@ -23,13 +23,15 @@ class ListDataset : public Dataset {
               std::vector<FrameEntry> entries, double depth_factor, bool load_depth);
 
   size_t size() const override { return entries_.size(); }
-  data::Frame frame(size_t i) const override;
   bool hasDepth() const override { return has_depth_; }
   bool hasGroundTruth() const override { return has_gt_; }
   data::Trajectory groundTruth() const override;
   const camera::PinholeCamera& camera() const override { return camera_; }
   std::string describe() const override;
   const std::vector<FrameEntry>& entries() const { return entries_; }
+
+ protected:
+  data::Frame load(size_t i, bool with_depth) const override;
 
  private:
   std::string format_;

@@ -2,7 +2,7 @@
 // Place recognition for loop closure (the paper has none; ORB-SLAM's idea, kept small): every key-frame's
 // ORB features with their 3D points from its depth; a new key-frame is matched against the older ones
 // (Hamming distance, ratio test) and a match is kept only if a relative pose explains it. The rotation and
-// the direction of travel come from the essential matrix (five-point RANSAC), which needs no depth: on CNN
+// the direction of travel come from the essential matrix (five points, OpenCV's USAC), which needs no depth: on CNN
 // depth PnP's rotation is 5-15 degrees off on 7-Scenes revisits, the essential matrix's about 1. The
 // length of the translation then comes from the older key-frame's depth at the inliers (a robust median).
 #include <map>
@@ -24,7 +24,7 @@ struct LoopDetectorSettings {
   float ratio = 0.8f;              // Lowe's ratio test on the two nearest descriptors
   int min_matches = 30;            // ratio-test matches with a 3D point before PnP is tried
   int min_inliers = 25;            // PnP inliers for a candidate
-  float max_epipolar_px = 1.5f;    // RANSAC threshold of the essential matrix
+  float max_epipolar_px = 1.5f;    // the essential matrix's inlier threshold
   int ransac_iterations = 1000;
   int max_verified = 3;            // key-frames with the most matches that get the geometric check
   int max_candidates = 2;          // best candidates returned per query (by inliers)

@@ -1,5 +1,5 @@
 #pragma once
-// The process's own memory, for run summaries and benchmarks.
+// The process's own memory and CPU time, for run summaries and benchmarks.
 
 namespace cnnslam::util {
 
@@ -8,5 +8,8 @@ double peakMemoryMib();
 // Resets the peak to the current resident size (writes 5 to /proc/self/clear_refs), so a later peakMemoryMib()
 // measures one phase; does nothing where that is not allowed.
 void resetPeakMemory();
+// CPU time of all the process's threads so far (user + system), seconds. On a loaded machine it says more
+// than the wall clock about what a change saved.
+double processCpuSeconds();
 
 }  // namespace cnnslam::util
