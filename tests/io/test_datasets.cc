@@ -70,6 +70,23 @@ TEST(TumRgbd, ReadsAssociatesAndInterpolates) {
   EXPECT_EQ(ds->groundTruth().size(), 5u);
 }
 
+TEST(TumRgbd, StreamingWithoutDepthKeepsItForRandomAccess) {
+  test::TempDir dir;
+  auto ds = io::openDataset(makeTumFolder(dir / "rgbd_dataset_freiburg1_test"));
+  ds->setStreamDepth(false);
+  const std::optional<data::Frame> first = ds->next();
+  ASSERT_TRUE(first);
+  EXPECT_TRUE(first->depth_m.empty()) << "streamed frames carry no depth";
+  EXPECT_FALSE(first->image_bgr.empty());
+  EXPECT_TRUE(ds->hasDepth()) << "the dataset still has depth";
+  EXPECT_NEAR(ds->frame(0).depth_m.at<float>(0, 0), 1.0f, 1e-6) << "random access reads it";
+  ds->setStreamDepth(true);
+  const std::optional<data::Frame> second = ds->next();
+  ASSERT_TRUE(second);
+  ASSERT_FALSE(second->depth_m.empty());
+  EXPECT_NEAR(second->depth_m.at<float>(0, 0), 2.0f, 1e-6);
+}
+
 TEST(TumRgbd, CameraYamlInTheFolderWins) {
   test::TempDir dir;
   const fs::path root = makeTumFolder(dir / "seq", 64, 48);
