@@ -80,15 +80,19 @@ void KeyframeOutputs::onKeyframe(const publish::KeyframeReport& r) {
   if (!r.network_depth_m.empty()) io::writeDepthPng(base.string() + "_network.png", r.network_depth_m, depth_factor_);
 }
 
-void KeyframeOutputs::applyDepthCorrections(const std::map<int, depth::DepthCorrection>& corrections) {
-  for (const auto& [id, c] : corrections) {
+void KeyframeOutputs::applyDepthCorrections(const std::map<int, depth::ChosenCorrection>& corrections) {
+  for (const auto& [id, chosen] : corrections) {
     if (!written_.count(id)) continue;
     const fs::path base = keyframeBase(dir_, id);
     // The maps kept for the evaluation, else the written file (16 bits: 0.2 mm at 5000 per unit).
     const auto it = maps_.find(id);
-    const cv::Mat refined = it != maps_.end() ? it->second.refined_depth
-                                              : io::readDepthImage(base.string() + "_depth.png", depth_factor_);
-    const cv::Mat corrected = c.apply(refined);
+    const bool on_network = chosen.base == depth::CorrectionBase::Network;
+    const fs::path network_png = base.string() + "_network.png";
+    if (on_network && (it != maps_.end() ? it->second.network_depth.empty() : !fs::exists(network_png))) continue;
+    const cv::Mat dense = it != maps_.end() ? (on_network ? it->second.network_depth : it->second.refined_depth)
+                                            : io::readDepthImage(on_network ? network_png : fs::path(base.string() + "_depth.png"),
+                                                                 depth_factor_);
+    const cv::Mat corrected = chosen.correction.apply(dense);
     if (it != maps_.end()) it->second.final_depth = corrected;
     // The refined depth first (its file as written, copied: no second encoding), so that a failure between
     // the two leaves both.

@@ -31,10 +31,11 @@ class KeyframeOutputs : public publish::OutputSink {
   // (the best case, as for relative networks). Returns an empty object when there is nothing to compare.
   // The pose graph's scale of each key-frame (its depth in world units is scale x its map), for evaluate().
   void setKeyframeScales(std::map<int, double> scales) { keyframe_scales_ = std::move(scales); }
-  // Corrections of key-frames' final depth by the pose graph's bundle adjustment (depth/depth_correction.h):
-  // applied to the kept maps and written over their depth PNGs (the refined depth before it stays as
-  // *_refined.png). Evaluation then counts network, refined and final (corrected) depth.
-  void applyDepthCorrections(const std::map<int, depth::DepthCorrection>& corrections);
+  // Corrections of key-frames' final depth by the pose graph's bundle adjustment (depth/depth_correction.h),
+  // each on the refined or the network's depth as it says: applied to the kept maps and written over their
+  // depth PNGs (the refined depth before it stays as *_refined.png). Evaluation then counts network, refined
+  // and final (corrected) depth.
+  void applyDepthCorrections(const std::map<int, depth::ChosenCorrection>& corrections);
   nlohmann::json evaluate(const std::map<int, cv::Mat>& gt_depth_by_frame, double map_to_metric,
                           std::string* table = nullptr) const;
 

@@ -23,8 +23,9 @@ class ModelOutputs : public publish::OutputSink {
   void onKeyframe(const publish::KeyframeReport& report) override;
   // Re-places key-frames after the pose graph (before write()); unknown ids are ignored.
   void setKeyframePoses(const std::map<int, geometry::Sim3>& S_w_kf);
-  // Key-frames' depth corrected after the pose graph's bundle adjustment (before write()).
-  void applyDepthCorrections(const std::map<int, depth::DepthCorrection>& corrections);
+  // Key-frames' depth corrected after the pose graph's bundle adjustment (before write()): their points
+  // re-scaled along their rays to the corrected refined or network depth, as each correction says.
+  void applyDepthCorrections(const std::map<int, depth::ChosenCorrection>& corrections);
 
   // Fuses the model and writes DIR/map.ply (and DIR/map_semantic.ply with semantics). Returns the summary
   // for run.json; prints one line.
@@ -39,6 +40,9 @@ class ModelOutputs : public publish::OutputSink {
   cnn::Segmenter* segmenter_;
   map::GlobalModel model_;
   std::map<int, std::pair<int, geometry::SE3>> keyframes_;  // id -> (frame index, pose)
+  // id -> the network's depth over the refined depth the model holds (1 where either is unknown), for a
+  // correction on the network's depth; empty without a network.
+  std::map<int, cv::Mat> network_over_refined_;
   std::vector<map::ModelPoint> points_;                     // after write()
   double segment_ms_ = 0;
 };

@@ -278,10 +278,14 @@ RunOutcome runPipeline(const RunArgs& args) {
       for (const auto& [id, S] : poses) scales[id] = S.scale();
       keyframe_outputs.setKeyframeScales(scales);
       // Each key-frame's depth corrected by the bundle adjustment's points in it (depth/depth_correction.h).
-      std::map<int, depth::DepthCorrection> corrections;
+      std::map<int, depth::ChosenCorrection> corrections;
+      int on_network = 0;
       if (!args.no_depth_correction)
         for (const auto& [id, samples] : graph->bundleDepthSamples())
-          if (auto c = depth::fitDepthCorrection(samples)) corrections.emplace(id, *c);
+          if (auto c = depth::fitDepthCorrectionOnBest(samples.on_refined, samples.on_network)) {
+            on_network += c->base == depth::CorrectionBase::Network;
+            corrections.emplace(id, *c);
+          }
       std::string correction_error;
       try {
         // The model first: it is in memory; the maps' files may fail (a full disk), leaving each file valid.
@@ -303,6 +307,7 @@ RunOutcome runPipeline(const RunArgs& args) {
                     {"bundle_edges_rejected", gs.bundle_edges_rejected},
                     {"bundle_s", gs.bundle_s},
                     {"depth_corrections", corrections.size()},
+                    {"depth_corrections_on_network", on_network},
                     {"depth_correction_error", correction_error},
                     {"view_alignments_tried", gs.view_attempts},
                     {"loop_candidates", gs.loop_candidates},

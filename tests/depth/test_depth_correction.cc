@@ -40,7 +40,7 @@ TEST(DepthCorrection, ASmoothErrorOfTheNetworkIsRemovedByAFewHundredSamplesWithO
     const double u = uni(rng), v = uni(rng);
     DepthSample s;
     s.uv = Eigen::Vector2f(static_cast<float>(u), static_cast<float>(v));
-    s.network_depth = static_cast<float>(trueDepth(u, v) * errorFactor(u, v));
+    s.base_depth = static_cast<float>(trueDepth(u, v) * errorFactor(u, v));
     // One in ten a wrong match: anywhere between half and twice the depth.
     const double wrong = i % 10 == 0 ? std::exp(uni(rng) * 1.4 - 0.7) : 1.0;
     s.depth = static_cast<float>(trueDepth(u, v) * std::exp(noise(rng)) * wrong);
@@ -76,6 +76,31 @@ TEST(DepthCorrection, ThePullTowardsNoCorrectionIsSmallAndTheClampHolds) {
   DepthCorrectionSettings bad;
   bad.grid_x = 0;
   EXPECT_THROW(fitDepthCorrection(samples, bad), Error);
+}
+
+// Of two dense depths, the one with only a smooth error is chosen over one with fine errors (refinement
+// noise, as the frame-wise stereo gives on 7-Scenes), and either wins when only it can be fitted.
+TEST(DepthCorrection, TheBaseThePointsAgreeWithBetterIsChosen) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  std::normal_distribution<double> fine(0.0, 0.15), noise(0.0, 0.02);
+  std::vector<DepthSample> smooth, noisy;
+  for (int i = 0; i < 400; ++i) {
+    const double u = uni(rng), v = uni(rng);
+    const float truth = static_cast<float>(trueDepth(u, v) * std::exp(noise(rng)));
+    const Eigen::Vector2f uv(static_cast<float>(u), static_cast<float>(v));
+    smooth.push_back({uv, static_cast<float>(trueDepth(u, v) * errorFactor(u, v)), truth});
+    noisy.push_back({uv, static_cast<float>(trueDepth(u, v) * std::exp(fine(rng))), truth});
+  }
+  const auto chosen = fitDepthCorrectionOnBest(noisy, smooth);
+  ASSERT_TRUE(chosen.has_value());
+  EXPECT_EQ(chosen->base, CorrectionBase::Network);
+  EXPECT_LT(chosen->residual_network, 0.03);
+  EXPECT_GT(chosen->residual_refined, 0.07);
+  EXPECT_EQ(fitDepthCorrectionOnBest(smooth, noisy)->base, CorrectionBase::Refined) << "and the other way round";
+  EXPECT_EQ(fitDepthCorrectionOnBest(noisy, {})->base, CorrectionBase::Refined) << "no network depth (a sensor)";
+  EXPECT_EQ(fitDepthCorrectionOnBest({}, noisy)->base, CorrectionBase::Network);
+  EXPECT_FALSE(fitDepthCorrectionOnBest({}, {}).has_value());
 }
 
 }  // namespace

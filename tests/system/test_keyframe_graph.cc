@@ -35,6 +35,7 @@ publish::KeyframeReport report(const test::Orbit& orbit, const std::vector<geome
   r.T_w_kf = poses[static_cast<std::size_t>(i)];
   r.depth_m = orbit.views[static_cast<std::size_t>(i)].depth_m;
   r.depth_var_m2 = r.depth_m.mul(r.depth_m) * 1e-4;  // 1% sigma
+  r.network_depth_m = r.depth_m * 1.25;  // a network 25% off, for the depth samples against it
   r.image_bgr = orbit.views[static_cast<std::size_t>(i)].bgr;
   r.gray8_detail = orbit.views[static_cast<std::size_t>(i)].gray8_detail;
   return r;
@@ -181,12 +182,19 @@ TEST(KeyframeGraph, BundleAdjustmentRemovesMostOfADriftInRotationAndDirectionOfT
   // Its depths in the key-frames it saw: exact depth here, so the samples agree with the maps.
   const auto samples = graph.bundleDepthSamples();
   EXPECT_GE(samples.size(), 25u);
-  std::vector<double> log_ratios;
-  for (const auto& [id, v] : samples)
-    for (const depth::DepthSample& s : v) log_ratios.push_back(std::abs(std::log(s.depth / s.network_depth)));
+  std::vector<double> log_ratios, against_network;
+  for (const auto& [id, v] : samples) {
+    EXPECT_EQ(v.on_network.size(), v.on_refined.size()) << "key-frame " << id;
+    for (const depth::DepthSample& s : v.on_refined) log_ratios.push_back(std::abs(std::log(s.depth / s.base_depth)));
+    for (const depth::DepthSample& s : v.on_network) against_network.push_back(std::log(s.depth / s.base_depth));
+  }
   ASSERT_GT(log_ratios.size(), 1000u);
   std::nth_element(log_ratios.begin(), log_ratios.begin() + static_cast<long>(log_ratios.size() / 2), log_ratios.end());
   EXPECT_LT(log_ratios[log_ratios.size() / 2], 0.02);
+  ASSERT_EQ(against_network.size(), log_ratios.size());
+  std::nth_element(against_network.begin(), against_network.begin() + static_cast<long>(against_network.size() / 2),
+                   against_network.end());
+  EXPECT_NEAR(against_network[against_network.size() / 2], std::log(1 / 1.25), 0.02) << "the network's 25%";
 }
 
 TEST(KeyframeGraph, WithoutViewLoopOrBundleEdgesTheOdometryStands) {

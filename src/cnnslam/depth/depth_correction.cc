@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <Eigen/Cholesky>
 
@@ -52,6 +53,17 @@ cv::Mat DepthCorrection::apply(const cv::Mat& depth) const {
   return out;
 }
 
+double DepthCorrection::medianAbsLogResidual(const std::vector<DepthSample>& samples) const {
+  std::vector<double> r;
+  r.reserve(samples.size());
+  for (const DepthSample& s : samples)
+    if (s.base_depth > 0 && s.depth > 0 && std::isfinite(s.base_depth) && std::isfinite(s.depth))
+      r.push_back(std::abs(std::log(static_cast<double>(s.depth) / s.base_depth) - logRatio(s.uv.x(), s.uv.y())));
+  if (r.empty()) return std::numeric_limits<double>::infinity();
+  std::nth_element(r.begin(), r.begin() + static_cast<long>(r.size() / 2), r.end());
+  return r[r.size() / 2];
+}
+
 std::optional<DepthCorrection> fitDepthCorrection(const std::vector<DepthSample>& samples,
                                                   const DepthCorrectionSettings& settings) {
   if (settings.grid_x < 1 || settings.grid_y < 1 || !(settings.huber_log > 0) || settings.smoothness < 0)
@@ -59,9 +71,9 @@ std::optional<DepthCorrection> fitDepthCorrection(const std::vector<DepthSample>
   std::vector<Stencil> stencils;
   std::vector<double> y;
   for (const DepthSample& s : samples) {
-    if (!(s.network_depth > 0 && s.depth > 0) || !std::isfinite(s.network_depth) || !std::isfinite(s.depth)) continue;
+    if (!(s.base_depth > 0 && s.depth > 0) || !std::isfinite(s.base_depth) || !std::isfinite(s.depth)) continue;
     stencils.push_back(stencil(settings.grid_x, settings.grid_y, s.uv.x(), s.uv.y()));
-    y.push_back(std::log(static_cast<double>(s.depth) / s.network_depth));
+    y.push_back(std::log(static_cast<double>(s.depth) / s.base_depth));
   }
   const int m = static_cast<int>(y.size());
   if (m < settings.min_samples) return std::nullopt;
@@ -108,6 +120,23 @@ std::optional<DepthCorrection> fitDepthCorrection(const std::vector<DepthSample>
   if (!f.allFinite()) return std::nullopt;
   f = f.cwiseMax(-settings.max_log_correction).cwiseMin(settings.max_log_correction);
   return DepthCorrection(settings.grid_x, settings.grid_y, f);
+}
+
+const char* toString(CorrectionBase base) { return base == CorrectionBase::Network ? "network" : "refined"; }
+
+std::optional<ChosenCorrection> fitDepthCorrectionOnBest(const std::vector<DepthSample>& on_refined,
+                                                         const std::vector<DepthSample>& on_network,
+                                                         const DepthCorrectionSettings& settings) {
+  const std::optional<DepthCorrection> refined = fitDepthCorrection(on_refined, settings);
+  const std::optional<DepthCorrection> network = fitDepthCorrection(on_network, settings);
+  const double inf = std::numeric_limits<double>::infinity();
+  const double r_refined = refined ? refined->medianAbsLogResidual(on_refined) : inf;
+  const double r_network = network ? network->medianAbsLogResidual(on_network) : inf;
+  if (!refined && !network) return std::nullopt;
+  if (network && r_network < r_refined)
+    return ChosenCorrection{*network, CorrectionBase::Network, r_refined, r_network};
+  if (refined) return ChosenCorrection{*refined, CorrectionBase::Refined, r_refined, r_network};
+  return ChosenCorrection{*network, CorrectionBase::Network, r_refined, r_network};
 }
 
 }  // namespace cnnslam::depth

@@ -1,10 +1,14 @@
 #pragma once
-// A key-frame's network depth corrected by sparse depths that several views agree on (the bundle
-// adjustment's points, system/keyframe_graph.h): the log ratio of the sparse depths to the network's there
-// is fitted by a smooth field (a coarse grid, bilinear, with a smoothness term; robust), and the dense depth
-// multiplied by it. A relative network's errors are largely of that kind (a tilted or bent scene, depth
-// compressed with distance): a few hundred triangulated points fix much of it; what is finer than the grid
-// stays the network's.
+// A key-frame's depth corrected by sparse depths that several views agree on (the bundle adjustment's
+// points, system/keyframe_graph.h): the log ratio of the sparse depths to the dense depth there is fitted by
+// a smooth field (a coarse grid, bilinear, with a smoothness term; robust), and the dense depth multiplied by
+// it. A relative network's errors are largely of that kind (a tilted or bent scene, depth compressed with
+// distance): a few hundred triangulated points fix much of it; what is finer than the grid stays.
+//
+// Which dense depth: the key-frame's refined depth, or the network's own. On 7-Scenes the frame-wise stereo
+// adds errors finer than any smooth field (a 12x9 field fitted to the Kinect depth itself brings the network's
+// depth to 80-89% within 10%, the refined depth to 50-79%); on sharp renders it removes the network's. So
+// both are fitted, and the one the points agree with better is kept (fitDepthCorrectionOnBest).
 #include <optional>
 #include <vector>
 
@@ -15,7 +19,7 @@ namespace cnnslam::depth {
 
 struct DepthSample {
   Eigen::Vector2f uv;      // position in the image, [0, 1] x [0, 1] (pixel centre / size)
-  float network_depth = 0; // the depth the correction applies to, there
+  float base_depth = 0;    // the dense depth the correction applies to, there
   float depth = 0;         // the better depth, same units
 };
 
@@ -37,6 +41,9 @@ class DepthCorrection {
   double logRatio(float u, float v) const;
   // depth (CV_32F, 0 = unknown) multiplied by the field; unknown pixels stay unknown.
   cv::Mat apply(const cv::Mat& depth) const;
+  // How well the corrected depth meets the samples: the median of |log(depth / (corrected base_depth))|
+  // over the usable ones (infinity if none).
+  double medianAbsLogResidual(const std::vector<DepthSample>& samples) const;
 
  private:
   int gx_, gy_;
@@ -47,5 +54,22 @@ class DepthCorrection {
 // non-finite depth are skipped).
 std::optional<DepthCorrection> fitDepthCorrection(const std::vector<DepthSample>& samples,
                                                   const DepthCorrectionSettings& settings = {});
+
+// The dense depth a correction applies to.
+enum class CorrectionBase { Refined, Network };
+const char* toString(CorrectionBase base);
+
+struct ChosenCorrection {
+  DepthCorrection correction;
+  CorrectionBase base = CorrectionBase::Refined;
+  double residual_refined = 0, residual_network = 0;  // each fit's medianAbsLogResidual (infinity: no fit)
+};
+
+// Both fits, on the same points' depths against the refined depth and against the network's (`on_network`
+// may be empty: no network depth, as with a depth sensor); the one whose median residual is lower, or none
+// if neither has enough samples.
+std::optional<ChosenCorrection> fitDepthCorrectionOnBest(const std::vector<DepthSample>& on_refined,
+                                                         const std::vector<DepthSample>& on_network,
+                                                         const DepthCorrectionSettings& settings = {});
 
 }  // namespace cnnslam::depth

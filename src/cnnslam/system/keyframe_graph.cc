@@ -388,6 +388,7 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
   node->timestamp_s = r.timestamp_s;
   node->T_w_kf_odometry = r.T_w_kf;
   node->depth_m = r.depth_m;
+  node->network_depth_m = r.network_depth_m;
   cv::cvtColor(r.image_bgr, node->gray8, cv::COLOR_BGR2GRAY);
   if (node->gray8.cols != camera_.width() || node->gray8.rows != camera_.height() ||
       r.depth_m.size() != node->gray8.size())
@@ -599,18 +600,25 @@ data::Trajectory KeyframeGraph::keyframeTrajectory() const {
   return out;
 }
 
-std::map<int, std::vector<depth::DepthSample>> KeyframeGraph::bundleDepthSamples() const {
-  std::map<int, std::vector<depth::DepthSample>> out;
+std::map<int, KeyframeGraph::DepthSamples> KeyframeGraph::bundleDepthSamples() const {
+  std::map<int, DepthSamples> out;
   if (!feature_camera_) return out;
   const float w = static_cast<float>(feature_camera_->width()), h = static_cast<float>(feature_camera_->height());
   for (const auto& [id, n] : nodes_) {
     const loop::LoopDetector::Features* f = loops_.features(id);
     if (!f || n->bundle_depths.empty()) continue;
-    auto& v = out[id];
+    DepthSamples& v = out[id];
+    const cv::Mat& net = n->network_depth_m;
     for (const auto& [feature, depths] : n->bundle_depths) {
       if (feature < 0 || feature >= static_cast<int>(f->pixels.size())) continue;
       const cv::Point2f& px = f->pixels[static_cast<std::size_t>(feature)];
-      v.push_back({Eigen::Vector2f((px.x + 0.5f) / w, (px.y + 0.5f) / h), depths.first, depths.second});
+      const Eigen::Vector2f uv((px.x + 0.5f) / w, (px.y + 0.5f) / h);
+      v.on_refined.push_back({uv, depths.first, depths.second});
+      if (net.empty()) continue;
+      // The network's depth at the feature, as the depth map's was taken (nearest pixel centre).
+      const int x = static_cast<int>(std::lround(uv.x() * static_cast<float>(net.cols) - 0.5f));
+      const int y = static_cast<int>(std::lround(uv.y() * static_cast<float>(net.rows) - 0.5f));
+      if (x >= 0 && y >= 0 && x < net.cols && y < net.rows) v.on_network.push_back({uv, net.at<float>(y, x), depths.second});
     }
   }
   return out;

@@ -133,8 +133,12 @@ class KeyframeGraph : public publish::OutputSink {
   data::Trajectory trajectory() const;
   data::Trajectory keyframeTrajectory() const;
   // After finish(): per key-frame, its depth where the bundle adjustment placed points it sees (in its own
-  // depth units, the median ratio to its depth map divided out), beside its depth map's there.
-  std::map<int, std::vector<depth::DepthSample>> bundleDepthSamples() const;
+  // depth units, the median ratio to its depth map divided out), beside its depth map's there (on_refined)
+  // and beside the network's (on_network; empty where the report had no network depth).
+  struct DepthSamples {
+    std::vector<depth::DepthSample> on_refined, on_network;
+  };
+  std::map<int, DepthSamples> bundleDepthSamples() const;
   KeyframeGraphStats stats() const;
 
  private:
@@ -143,6 +147,7 @@ class KeyframeGraph : public publish::OutputSink {
     double timestamp_s = 0;
     geometry::SE3 T_w_kf_odometry;
     cv::Mat depth_m, gray8;
+    cv::Mat network_depth_m;  // the network's own, at the map's scale (empty without a network)
     std::unique_ptr<image::Pyramid> pyramid;
     tracking::ReferenceFrame reference;
     // Feature -> (its depth map's depth, the bundle adjustment's in the same units); the latest window's.
