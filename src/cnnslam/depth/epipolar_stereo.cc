@@ -37,6 +37,8 @@ StereoResult epipolarStereo(const cv::Mat& kf_gray, const cv::Mat& prior_depth_m
   result.baseline_ok = true;
 
   const float sigma_i2 = st.image_noise_sigma * st.image_noise_sigma;
+  const float* cur = cur_gray.ptr<float>();
+  const int cur_stride = static_cast<int>(cur_gray.step1());
   // Rows are independent: split them over the cores (each stripe has its own scratch and counters).
   const int first_row = 3, rows = (kf_gray.rows - 6 + st.stride - 1) / st.stride;
   std::atomic<int> searched{0}, estimated{0};
@@ -114,6 +116,16 @@ StereoResult epipolarStereo(const cv::Mat& kf_gray, const cv::Mat& prior_depth_m
         float best = 1e30f, second = 1e30f;
         int best_i = -1;
         ssds.assign(static_cast<size_t>(steps), 1e30f);
+        // The samples move along straight lines with i: inside the image at both ends of the segment, they
+        // are inside all along it (the usual case), and the per-sample checks are skipped.
+        auto samplesInside = [&](int i) {
+          const Eigen::Vector2d c = p_near + static_cast<double>(i) * e;
+          for (int k = 0; k < 5; ++k)
+            if (!inside(cur_gray, static_cast<float>(c.x() + offsets[k].x()), static_cast<float>(c.y() + offsets[k].y()), 1))
+              return false;
+          return true;
+        };
+        const bool all_inside = samplesInside(0) && samplesInside(steps - 1);
         for (int i = 0; i < steps; ++i) {
           const Eigen::Vector2d c = p_near + static_cast<double>(i) * e;
           float ssd = 0;
@@ -121,9 +133,9 @@ StereoResult epipolarStereo(const cv::Mat& kf_gray, const cv::Mat& prior_depth_m
           for (int k = 0; k < 5 && in; ++k) {
             const float qx = static_cast<float>(c.x() + offsets[k].x()),
                         qy = static_cast<float>(c.y() + offsets[k].y());
-            in = inside(cur_gray, qx, qy, 1);
+            in = all_inside || inside(cur_gray, qx, qy, 1);
             if (in) {
-              const float r = image::bilinearSample(cur_gray, qx, qy) - ref[k];
+              const float r = image::bilinearSample(cur, cur_stride, qx, qy) - ref[k];
               ssd += r * r;
             }
           }
