@@ -24,8 +24,8 @@ struct DepthSample {
 };
 
 struct DepthCorrectionSettings {
-  // Cells of the field. On 7-Scenes (PyDNet, 7-Scenes redkitchen, key-frame depth within 10%): 4x3 35%,
-  // 8x6 38%, 12x9 41%, 16x12 41%; the refined depth alone 29%.
+  // Cells of the field. On 7-Scenes (PyDNet, 7-Scenes redkitchen, key-frame depth within 10%, the field on
+  // the refined depth): 4x3 35%, 8x6 38%, 12x9 41%, 16x12 41%; the refined depth alone 29%.
   int grid_x = 12, grid_y = 9;
   int min_samples = 40;
   double smoothness = 0.5;      // weight of the field's second differences against the samples'
