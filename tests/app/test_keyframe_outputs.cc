@@ -1,0 +1,60 @@
+// KeyframeOutputs' depth correction on the base each correction names, with the maps kept in memory and
+// read back from their PNGs (a run without ground truth keeps none).
+#include "keyframe_outputs.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "cnnslam/io/image_io.h"
+#include "test_support.h"
+
+namespace cnnslam::app {
+namespace {
+
+publish::KeyframeReport report(int id) {
+  publish::KeyframeReport r;
+  r.id = id;
+  r.final = true;
+  r.frame_index = 10 + id;
+  r.depth_m = cv::Mat(30, 40, CV_32FC1, cv::Scalar(2.0f));         // refined
+  r.network_depth_m = cv::Mat(30, 40, CV_32FC1, cv::Scalar(1.0f)); // the network's own
+  r.depth_var_m2 = cv::Mat(30, 40, CV_32FC1, cv::Scalar(0.01f));
+  return r;
+}
+
+depth::ChosenCorrection uniform(double factor, depth::CorrectionBase base) {
+  const int gx = 4, gy = 3;
+  return {depth::DepthCorrection(gx, gy, Eigen::VectorXd::Constant((gx + 1) * (gy + 1), std::log(factor))), base, 0, 0};
+}
+
+TEST(KeyframeOutputs, CorrectsTheDepthEachCorrectionNamesKeptOrReadBack) {
+  for (const bool keep : {true, false}) {
+    test::TempDir dir;
+    KeyframeOutputs outputs(dir / "keyframes", 5000.0, keep);
+    outputs.onKeyframe(report(1));
+    outputs.onKeyframe(report(2));
+    outputs.applyDepthCorrections({{1, uniform(1.5, depth::CorrectionBase::Network)},
+                                   {2, uniform(1.5, depth::CorrectionBase::Refined)}});
+    auto at = [&](const std::string& name) {
+      return io::readDepthImage(dir / "keyframes" / name, 5000.0).at<float>(15, 20);
+    };
+    EXPECT_NEAR(at("kf_000001_depth.png"), 1.5f, 1e-3) << "the network's 1.0 x 1.5, keep " << keep;
+    EXPECT_NEAR(at("kf_000002_depth.png"), 3.0f, 1e-3) << "the refined 2.0 x 1.5, keep " << keep;
+    EXPECT_NEAR(at("kf_000001_refined.png"), 2.0f, 1e-3) << "the refined depth stays beside it";
+    EXPECT_NEAR(at("kf_000001_network.png"), 1.0f, 1e-3);
+  }
+}
+
+TEST(KeyframeOutputs, ANetworkCorrectionWithoutNetworkDepthLeavesTheKeyframeAsRefined) {
+  test::TempDir dir;
+  KeyframeOutputs outputs(dir / "keyframes", 5000.0, false);
+  publish::KeyframeReport r = report(4);
+  r.network_depth_m.release();  // a depth sensor's key-frame, say
+  outputs.onKeyframe(r);
+  outputs.applyDepthCorrections({{4, uniform(1.5, depth::CorrectionBase::Network)}});
+  EXPECT_NEAR(io::readDepthImage(dir / "keyframes" / "kf_000004_depth.png", 5000.0).at<float>(3, 3), 2.0f, 1e-3);
+}
+
+}  // namespace
+}  // namespace cnnslam::app
