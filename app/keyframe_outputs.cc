@@ -87,11 +87,14 @@ void KeyframeOutputs::applyDepthCorrections(const std::map<int, depth::ChosenCor
     // The maps kept for the evaluation, else the written file (16 bits: 0.2 mm at 5000 per unit).
     const auto it = maps_.find(id);
     const bool on_network = chosen.base == depth::CorrectionBase::Network;
-    const fs::path network_png = base.string() + "_network.png";
-    if (on_network && (it != maps_.end() ? it->second.network_depth.empty() : !fs::exists(network_png))) continue;
-    const cv::Mat dense = it != maps_.end() ? (on_network ? it->second.network_depth : it->second.refined_depth)
-                                            : io::readDepthImage(on_network ? network_png : fs::path(base.string() + "_depth.png"),
-                                                                 depth_factor_);
+    cv::Mat dense;
+    if (it != maps_.end()) {
+      dense = on_network ? it->second.network_depth : it->second.refined_depth;
+    } else {
+      const fs::path png = base.string() + (on_network ? "_network.png" : "_depth.png");
+      if (fs::exists(png)) dense = io::readDepthImage(png, depth_factor_);
+    }
+    if (dense.empty()) continue;  // a correction on the network's depth for a key-frame without one
     const cv::Mat corrected = chosen.correction.apply(dense);
     if (it != maps_.end()) it->second.final_depth = corrected;
     // The refined depth first (its file as written, copied: no second encoding), so that a failure between

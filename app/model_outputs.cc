@@ -32,16 +32,10 @@ void ModelOutputs::onKeyframe(const publish::KeyframeReport& r) {
   }
   model_.setKeyframe(r.id, r.T_w_kf, r.depth_m, r.depth_var_m2, r.image_bgr, camera_, probabilities);
   keyframes_[r.id] = {r.frame_index, r.T_w_kf};
-  if (!r.network_depth_m.empty() && r.network_depth_m.size() == r.depth_m.size()) {
-    cv::Mat ratio(r.depth_m.size(), CV_32FC1);
-    for (int y = 0; y < ratio.rows; ++y) {
-      const float* d = r.depth_m.ptr<float>(y);
-      const float* n = r.network_depth_m.ptr<float>(y);
-      float* o = ratio.ptr<float>(y);
-      for (int x = 0; x < ratio.cols; ++x) o[x] = d[x] > 0 && n[x] > 0 && std::isfinite(n[x]) ? n[x] / d[x] : 1.0f;
-    }
-    network_over_refined_[r.id] = ratio;
-  }
+  // The maps are shared with the report (no copy); the network's over the refined is taken only where a
+  // correction on the network's depth asks for it.
+  if (!r.network_depth_m.empty() && r.network_depth_m.size() == r.depth_m.size())
+    depths_[r.id] = {r.depth_m, r.network_depth_m};
 }
 
 void ModelOutputs::setKeyframePoses(const std::map<int, geometry::Sim3>& S_w_kf) {
@@ -55,18 +49,24 @@ void ModelOutputs::setKeyframePoses(const std::map<int, geometry::Sim3>& S_w_kf)
 void ModelOutputs::applyDepthCorrections(const std::map<int, depth::ChosenCorrection>& corrections) {
   for (const auto& [id, chosen] : corrections) {
     const depth::DepthCorrection& c = chosen.correction;
-    const auto ratio = network_over_refined_.find(id);
+    const std::pair<cv::Mat, cv::Mat>* maps = nullptr;  // (refined, network) for a correction on the network's
     if (chosen.base == depth::CorrectionBase::Network) {
-      if (ratio == network_over_refined_.end()) continue;  // not a network key-frame: nothing to correct
-      const cv::Mat& q = ratio->second;
-      model_.scaleKeyframeDepth(id, [&c, &q](float u, float v) {
-        const int x = std::clamp(static_cast<int>(u * static_cast<float>(q.cols)), 0, q.cols - 1);
-        const int y = std::clamp(static_cast<int>(v * static_cast<float>(q.rows)), 0, q.rows - 1);
-        return q.at<float>(y, x) * static_cast<float>(std::exp(c.logRatio(u, v)));
-      });
-    } else {
-      model_.scaleKeyframeDepth(id, [&c](float u, float v) { return static_cast<float>(std::exp(c.logRatio(u, v))); });
+      const auto it = depths_.find(id);
+      if (it == depths_.end()) continue;  // not a network key-frame: nothing to correct
+      maps = &it->second;
     }
+    model_.scaleKeyframeDepth(id, [&c, maps](float u, float v) {
+      float factor = static_cast<float>(std::exp(c.logRatio(u, v)));
+      if (maps) {
+        // From the refined depth the points were made of to the network's, at the nearest pixel.
+        const cv::Mat& d = maps->first;
+        const int x = std::clamp(static_cast<int>(u * static_cast<float>(d.cols)), 0, d.cols - 1);
+        const int y = std::clamp(static_cast<int>(v * static_cast<float>(d.rows)), 0, d.rows - 1);
+        const float refined = d.at<float>(y, x), network = maps->second.at<float>(y, x);
+        if (refined > 0 && network > 0 && std::isfinite(network)) factor *= network / refined;
+      }
+      return factor;
+    });
   }
 }
 

@@ -40,9 +40,9 @@ class ModelOutputs : public publish::OutputSink {
   cnn::Segmenter* segmenter_;
   map::GlobalModel model_;
   std::map<int, std::pair<int, geometry::SE3>> keyframes_;  // id -> (frame index, pose)
-  // id -> the network's depth over the refined depth the model holds (1 where either is unknown), for a
-  // correction on the network's depth; empty without a network.
-  std::map<int, cv::Mat> network_over_refined_;
+  // id -> (the refined depth the model holds, the network's), for a correction on the network's depth;
+  // none without a network.
+  std::map<int, std::pair<cv::Mat, cv::Mat>> depths_;
   std::vector<map::ModelPoint> points_;                     // after write()
   double segment_ms_ = 0;
 };

@@ -53,11 +53,18 @@ cv::Mat DepthCorrection::apply(const cv::Mat& depth) const {
   return out;
 }
 
+namespace {
+// A sample both fit and residual can use.
+bool usable(const DepthSample& s) {
+  return s.base_depth > 0 && s.depth > 0 && std::isfinite(s.base_depth) && std::isfinite(s.depth);
+}
+}  // namespace
+
 double DepthCorrection::medianAbsLogResidual(const std::vector<DepthSample>& samples) const {
   std::vector<double> r;
   r.reserve(samples.size());
   for (const DepthSample& s : samples)
-    if (s.base_depth > 0 && s.depth > 0 && std::isfinite(s.base_depth) && std::isfinite(s.depth))
+    if (usable(s))
       r.push_back(std::abs(std::log(static_cast<double>(s.depth) / s.base_depth) - logRatio(s.uv.x(), s.uv.y())));
   if (r.empty()) return std::numeric_limits<double>::infinity();
   std::nth_element(r.begin(), r.begin() + static_cast<long>(r.size() / 2), r.end());
@@ -71,7 +78,7 @@ std::optional<DepthCorrection> fitDepthCorrection(const std::vector<DepthSample>
   std::vector<Stencil> stencils;
   std::vector<double> y;
   for (const DepthSample& s : samples) {
-    if (!(s.base_depth > 0 && s.depth > 0) || !std::isfinite(s.base_depth) || !std::isfinite(s.depth)) continue;
+    if (!usable(s)) continue;
     stencils.push_back(stencil(settings.grid_x, settings.grid_y, s.uv.x(), s.uv.y()));
     y.push_back(std::log(static_cast<double>(s.depth) / s.base_depth));
   }
@@ -122,8 +129,6 @@ std::optional<DepthCorrection> fitDepthCorrection(const std::vector<DepthSample>
   return DepthCorrection(settings.grid_x, settings.grid_y, f);
 }
 
-const char* toString(CorrectionBase base) { return base == CorrectionBase::Network ? "network" : "refined"; }
-
 std::optional<ChosenCorrection> fitDepthCorrectionOnBest(const std::vector<DepthSample>& on_refined,
                                                          const std::vector<DepthSample>& on_network,
                                                          const DepthCorrectionSettings& settings) {
@@ -133,10 +138,9 @@ std::optional<ChosenCorrection> fitDepthCorrectionOnBest(const std::vector<Depth
   const double r_refined = refined ? refined->medianAbsLogResidual(on_refined) : inf;
   const double r_network = network ? network->medianAbsLogResidual(on_network) : inf;
   if (!refined && !network) return std::nullopt;
-  if (network && r_network < r_refined)
+  if (!refined || (network && r_network < r_refined))
     return ChosenCorrection{*network, CorrectionBase::Network, r_refined, r_network};
-  if (refined) return ChosenCorrection{*refined, CorrectionBase::Refined, r_refined, r_network};
-  return ChosenCorrection{*network, CorrectionBase::Network, r_refined, r_network};
+  return ChosenCorrection{*refined, CorrectionBase::Refined, r_refined, r_network};
 }
 
 }  // namespace cnnslam::depth

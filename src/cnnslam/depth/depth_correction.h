@@ -57,7 +57,6 @@ std::optional<DepthCorrection> fitDepthCorrection(const std::vector<DepthSample>
 
 // The dense depth a correction applies to.
 enum class CorrectionBase { Refined, Network };
-const char* toString(CorrectionBase base);
 
 struct ChosenCorrection {
   DepthCorrection correction;
