@@ -305,6 +305,7 @@ RunOutcome runPipeline(const RunArgs& args) {
                     {"bundle_adjustments", gs.bundle_adjustments},
                     {"bundle_edges", gs.bundle_edges},
                     {"bundle_edges_rejected", gs.bundle_edges_rejected},
+                    {"bundle_loop_edges", gs.bundle_loop_edges},
                     {"bundle_s", gs.bundle_s},
                     {"depth_corrections", corrections.size()},
                     {"depth_corrections_on_network", on_network},

@@ -1,5 +1,6 @@
 // The key-frame graph on rendered key-frames around a circle that comes back to its start: an odometry that
-// drifts half a degree per key-frame is pulled back by the loop edge; feature rotations and the bundle
+// drifts half a degree per key-frame is pulled back by the loop edge, further with the loop's key-frame in
+// the new one's bundle; feature rotations and the bundle
 // adjustment remove most of a drift without one; without view, loop or bundle edges the odometry stands; frames are re-placed with their key-frame; a key-frame reported again is not added twice;
 // a bad report is a clear error at finish().
 #include <gtest/gtest.h>
@@ -103,6 +104,37 @@ TEST(KeyframeGraph, LoopClosureRemovesDrift) {
   ASSERT_EQ(trajectory.size(), 30u);
   EXPECT_LT((trajectory.back().T_w_c.translation() - last.translation()).norm(), 1e-9);
   EXPECT_LT(angleDeg(trajectory.back().T_w_c.so3() * last.so3().inverse()), 1e-6);
+}
+
+TEST(KeyframeGraph, ALoopKeyframeJoinsTheNewKeyframesBundle) {
+  // The loop's older key-frame in the new one's bundle window gives a second loop edge, from the points
+  // the two share; at the defaults' loop sigmas it pulls the drift back further than the loop edge alone.
+  const std::vector<geometry::SE3> odometry = driftedPoses(orbit(), 0.5);
+  const geometry::SE3& truth_last = orbit().views.back().T_w_c;
+  auto last_error = [&](bool bundle_loops, system::KeyframeGraphStats& stats) {
+    system::KeyframeGraphSettings settings;
+    settings.view_candidates = 0;
+    settings.feature_rotations = false;
+    settings.bundle_loops = bundle_loops;
+    system::KeyframeGraph graph(orbit().camera, 4, tracking::TrackerSettings{}, tracking::SelectionSettings{}, settings);
+    feed(graph, orbit(), odometry);
+    stats = graph.stats();
+    const geometry::Sim3 last = graph.keyframePoses().at(29);
+    return std::pair<double, double>{angleDeg(last.so3() * truth_last.so3().inverse()),
+                                     (last.translation() - truth_last.translation()).norm()};
+  };
+  system::KeyframeGraphStats with_stats, without_stats;
+  const auto [rotation_with, position_with] = last_error(true, with_stats);
+  const auto [rotation_without, position_without] = last_error(false, without_stats);
+  std::printf("last key-frame: loop edges alone %.2f deg %.3f m, with the loop key-frames in the bundle %.2f deg %.3f m "
+              "(%d loop edges, %d from the bundle)\n", rotation_without, position_without, rotation_with, position_with,
+              with_stats.loop_edges, with_stats.bundle_loop_edges);
+  EXPECT_GE(without_stats.loop_edges, 1);
+  EXPECT_EQ(without_stats.bundle_loop_edges, 0);
+  EXPECT_GE(with_stats.bundle_loop_edges, 1);
+  EXPECT_LE(with_stats.bundle_loop_edges, with_stats.loop_edges);
+  EXPECT_LT(rotation_with, rotation_without);
+  EXPECT_LT(position_with, 0.7 * position_without);
 }
 
 TEST(KeyframeGraph, FeatureRotationsRemoveMostOfARotationDrift) {

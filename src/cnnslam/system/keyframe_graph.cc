@@ -218,16 +218,23 @@ const std::optional<loop::FeatureMatches>& KeyframeGraph::featureMatches(int j,
   return it->second;
 }
 
-int KeyframeGraph::bundleEdges(const Node& k, const loop::LoopDetector::Features& features) {
+int KeyframeGraph::bundleEdges(const Node& k, const loop::LoopDetector::Features& features,
+                              const std::map<int, geometry::Sim3>& loop_poses) {
   if (settings_.bundle_window < 2) return 0;
   // The window: the newest key-frames, k last.
-  std::vector<int> ids;
-  for (auto it = nodes_.rbegin(); it != nodes_.rend() && static_cast<int>(ids.size()) < settings_.bundle_window; ++it)
-    ids.insert(ids.begin(), it->first);
-  const int nk = static_cast<int>(ids.size());
-  if (nk < 2 || ids.back() != k.id) return 0;
+  std::vector<int> recent;
+  for (auto it = nodes_.rbegin(); it != nodes_.rend() && static_cast<int>(recent.size()) < settings_.bundle_window; ++it)
+    recent.insert(recent.begin(), it->first);
+  if (recent.size() < 2 || recent.back() != k.id) return 0;
   // Pairs that left the window are not needed again.
-  pair_inliers_.erase(pair_inliers_.begin(), pair_inliers_.lower_bound({ids.front(), -1}));
+  pair_inliers_.erase(pair_inliers_.begin(), pair_inliers_.lower_bound({recent.front(), -1}));
+  // Loop key-frames before the recent ones, all in id order (points are hosted by the oldest that sees them).
+  std::vector<int> ids;
+  for (const auto& [id, S] : loop_poses)
+    if (id < recent.front() && loops_.features(id)) ids.push_back(id);
+  const int n_loop = static_cast<int>(ids.size());
+  ids.insert(ids.end(), recent.begin(), recent.end());
+  const int nk = static_cast<int>(ids.size());
   for (int a = 0; a + 1 < nk; ++a) {
     const auto& m = featureMatches(ids[static_cast<std::size_t>(a)], features);
     if (m) pair_inliers_[{ids[static_cast<std::size_t>(a)], k.id}] = m->inliers;
@@ -238,7 +245,8 @@ int KeyframeGraph::bundleEdges(const Node& k, const loop::LoopDetector::Features
     const int id = ids[static_cast<std::size_t>(a)];
     feats[static_cast<std::size_t>(a)] = id == k.id ? &features : loops_.features(id);
     if (!feats[static_cast<std::size_t>(a)]) return 0;
-    S_w[static_cast<std::size_t>(a)] = graph_.pose(id);
+    // A loop key-frame where its loop puts it relative to k: the graph has it where the drift left it.
+    S_w[static_cast<std::size_t>(a)] = a < n_loop ? loop_poses.at(id) : graph_.pose(id);
   }
   const camera::PinholeCamera& cam = *feature_camera_;
   auto normalised = [&](const cv::Point2f& px) {
@@ -290,7 +298,8 @@ int KeyframeGraph::bundleEdges(const Node& k, const loop::LoopDetector::Features
   std::vector<optimize::BundleKeyframe> keyframes(static_cast<std::size_t>(nk));
   for (int a = 0; a < nk; ++a) {
     keyframes[static_cast<std::size_t>(a)].T_w_c = S_w[static_cast<std::size_t>(a)].toSE3();
-    keyframes[static_cast<std::size_t>(a)].fixed = a < settings_.bundle_fixed && a < nk - 1;
+    // The oldest recent ones anchor the window; loop key-frames are free (their place is what is measured).
+    keyframes[static_cast<std::size_t>(a)].fixed = a >= n_loop && a - n_loop < settings_.bundle_fixed && a < nk - 1;
   }
   optimize::BundleSettings bs = settings_.bundle;
   bs.focal_px = cam.fx();
@@ -343,7 +352,7 @@ int KeyframeGraph::bundleEdges(const Node& k, const loop::LoopDetector::Features
   const int last = nk - 1;
   if (!(scale[static_cast<std::size_t>(last)] > 0)) return 0;
   const geometry::Sim3 S_w_k = geometry::Sim3::fromSE3(r.T_w_c[static_cast<std::size_t>(last)], scale[static_cast<std::size_t>(last)]);
-  int edges = 0, rejected = 0;
+  int edges = 0, rejected = 0, loop_edges = 0;
   for (int a = 0; a < last; ++a) {
     if (!(scale[static_cast<std::size_t>(a)] > 0)) continue;
     const geometry::Sim3 S_w_j = geometry::Sim3::fromSE3(r.T_w_c[static_cast<std::size_t>(a)], scale[static_cast<std::size_t>(a)]);
@@ -357,13 +366,19 @@ int KeyframeGraph::bundleEdges(const Node& k, const loop::LoopDetector::Features
       continue;
     }
     if (!settings_.optimise_scale) S_j_k = geometry::Sim3::fromSE3(S_j_k.toSE3());
-    addEdge(*nodes_.at(ids[static_cast<std::size_t>(a)]), k, S_j_k, settings_.bundle_sigma_translation,
-            settings_.bundle_sigma_rotation, settings_.bundle_sigma_log_scale, true);
+    // A loop key-frame's edge is weighted as its loop's: it rests on one pair's points, which the window's
+    // other key-frames do not check (tight, on 7-Scenes they pull the graph off: ATE 0.089 m instead of 0.075).
+    const bool loop = a < n_loop;
+    addEdge(*nodes_.at(ids[static_cast<std::size_t>(a)]), k, S_j_k,
+            loop ? settings_.loop_sigma_translation : settings_.bundle_sigma_translation,
+            loop ? settings_.loop_sigma_rotation : settings_.bundle_sigma_rotation, settings_.bundle_sigma_log_scale, true);
     ++edges;
+    if (loop) ++loop_edges;
   }
-  if (rejected > 0) {
+  {
     std::lock_guard<std::mutex> lock(mutex_);
     stats_.bundle_edges_rejected += rejected;
+    stats_.bundle_loop_edges += loop_edges;
   }
   return edges;
 }
@@ -478,17 +493,6 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
     }
   }
 
-  int bundle_edges = 0;
-  {
-    const auto t0 = std::chrono::steady_clock::now();
-    bundle_edges = bundleEdges(k, features);
-    const double bundle_s = seconds(t0);
-    std::lock_guard<std::mutex> lock(mutex_);
-    stats_.bundle_s += bundle_s;
-    if (bundle_edges > 0) ++stats_.bundle_adjustments;
-    stats_.bundle_edges += bundle_edges;
-  }
-
   // Older key-frames with a similar view, by the graph's current poses.
   const geometry::Sim3 S_w_k = graph_.pose(k.id);
   std::vector<std::pair<double, int>> near;
@@ -519,6 +523,7 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
 
   // Loops: older key-frames that look the same, whatever the graph thinks of where they are.
   std::vector<std::pair<int, int>> new_loops;
+  std::map<int, geometry::Sim3> loop_poses;  // loop key-frames for the bundle, where their loops place them
   if (settings_.loop_closure && k.id - settings_.loop_min_separation >= 0) {
     for (const loop::LoopCandidate& c : loops_.query(features, *feature_camera_, k.id - settings_.loop_min_separation)) {
       if (std::find(linked.begin(), linked.end(), c.id) != linked.end() || !nodes_.count(c.id)) continue;
@@ -535,12 +540,25 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
         ++rejected;
         continue;
       }
-      addEdge(j, k, settings_.optimise_scale ? *S : geometry::Sim3::fromSE3(S->toSE3()),
-              settings_.loop_sigma_translation, settings_.loop_sigma_rotation, settings_.loop_sigma_log_scale, true);
+      const geometry::Sim3 S_j_k = settings_.optimise_scale ? *S : geometry::Sim3::fromSE3(S->toSE3());
+      addEdge(j, k, S_j_k, settings_.loop_sigma_translation, settings_.loop_sigma_rotation,
+              settings_.loop_sigma_log_scale, true);
+      if (settings_.bundle_loops) loop_poses[c.id] = S_w_k * S_j_k.inverse();
       linked.push_back(c.id);
       new_loops.push_back({c.id, k.id});
       ++loop_edges;
     }
+  }
+
+  int bundle_edges = 0;
+  {
+    const auto t0 = std::chrono::steady_clock::now();
+    bundle_edges = bundleEdges(k, features, loop_poses);
+    const double bundle_s = seconds(t0);
+    std::lock_guard<std::mutex> lock(mutex_);
+    stats_.bundle_s += bundle_s;
+    if (bundle_edges > 0) ++stats_.bundle_adjustments;
+    stats_.bundle_edges += bundle_edges;
   }
 
   loops_.add(k.id, std::move(features));

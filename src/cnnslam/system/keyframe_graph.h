@@ -83,6 +83,9 @@ struct KeyframeGraphSettings {
   int bundle_window = 5;
   double bundle_max_rotation_from_pair_deg = 3.0;  // an edge's rotation against the pair's essential matrix
   int bundle_fixed = 1;                // oldest key-frames of the window held where the graph has them
+  // The older key-frames of the new one's loop edges join its window (placed by the loop's measurement):
+  // the points they share with it give a loop edge as tight as the window's own.
+  bool bundle_loops = true;
   int bundle_min_inliers = 60;         // observations left after the outlier pass for the result to count
   int bundle_min_scale_samples = 20;   // points with a network depth in a key-frame to measure its scale
   // The scale is left to the tracking edges' depth ratios (a loose log-scale sigma): the bundle's scale of
@@ -102,6 +105,7 @@ struct KeyframeGraphStats {
   int rotation_edges = 0;                      // rotation-only edges from features
   int bundle_adjustments = 0, bundle_edges = 0;  // windows solved and usable, edges from them
   int bundle_edges_rejected = 0;               // their rotation disagreed with the pair's essential matrix
+  int bundle_loop_edges = 0;                   // bundle edges from a loop key-frame in the window
   double bundle_s = 0;                         // worker time in the bundle adjustments (Ceres and set-up)
   int view_attempts = 0, loop_candidates = 0;  // alignments tried
   int rejected_alignments = 0;                 // directions disagreed or tracking failed
@@ -178,8 +182,10 @@ class KeyframeGraph : public publish::OutputSink {
                                                const geometry::SO3& R_j_k_expected) const;
   // k's features matched with an older key-frame's (the essential matrix's inliers), computed once per pair.
   const std::optional<loop::FeatureMatches>& featureMatches(int j, const loop::LoopDetector::Features& features);
-  // The bundle adjustment over the window ending at the new key-frame k; adds its edges, returns how many.
-  int bundleEdges(const Node& k, const loop::LoopDetector::Features& features);
+  // The bundle adjustment over the window ending at the new key-frame k, with the older key-frames in
+  // `loop_poses` (id -> its pose to start from); adds its edges, returns how many.
+  int bundleEdges(const Node& k, const loop::LoopDetector::Features& features,
+                  const std::map<int, geometry::Sim3>& loop_poses);
   void addEdge(const Node& from, const Node& to, const geometry::Sim3& S_from_to, double sigma_t, double sigma_r,
                double sigma_s, bool removable);
 
