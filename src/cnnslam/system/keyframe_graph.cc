@@ -344,7 +344,9 @@ int KeyframeGraph::bundleEdges(const Node& k, const loop::LoopDetector::Features
     std::nth_element(ratios.begin(), ratios.begin() + static_cast<long>(ratios.size() / 2), ratios.end());
     scale[static_cast<std::size_t>(a)] = ratios[ratios.size() / 2];
     // The key-frame's depths from this window, over those of earlier windows (each window has its pairs;
-    // a point seen again is as this window has it).
+    // a point seen again is as this window has it). Not a loop key-frame's: one pair's points, where its own
+    // windows had several (7-Scenes final key-frame depth within 10%: 44.6% with them, 44.9% without).
+    if (a < n_loop) continue;
     Node& n = *nodes_.at(ids[static_cast<std::size_t>(a)]);
     for (const Seen& s : v)
       n.bundle_depths[s.feature] = {s.map_depth, static_cast<float>(s.world_depth / scale[static_cast<std::size_t>(a)])};
