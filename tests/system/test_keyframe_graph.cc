@@ -1,8 +1,8 @@
 // The key-frame graph on rendered key-frames around a circle that comes back to its start: an odometry that
 // drifts half a degree per key-frame is pulled back by the loop edge, further with the loop's key-frame in
-// the new one's bundle; feature rotations and the bundle
-// adjustment remove most of a drift without one; without view, loop or bundle edges the odometry stands; frames are re-placed with their key-frame; a key-frame reported again is not added twice;
-// a bad report is a clear error at finish().
+// the new one's bundle; feature rotations and the bundle adjustment remove most of a drift without one;
+// without view, loop or bundle edges the odometry stands; frames are re-placed with their key-frame; a
+// key-frame reported again is not added twice; a bad report is a clear error at finish().
 #include <gtest/gtest.h>
 
 #include <cmath>

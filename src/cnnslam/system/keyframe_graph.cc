@@ -369,7 +369,8 @@ int KeyframeGraph::bundleEdges(const Node& k, const loop::LoopDetector::Features
     }
     if (!settings_.optimise_scale) S_j_k = geometry::Sim3::fromSE3(S_j_k.toSE3());
     // A loop key-frame's edge is weighted as its loop's: it rests on one pair's points, which the window's
-    // other key-frames do not check (tight, on 7-Scenes they pull the graph off: ATE 0.089 m instead of 0.075).
+    // other key-frames do not check (with the window's tight sigmas they pulled 7-Scenes off: ATE 0.089 m
+    // instead of 0.076 m at the default spacing).
     const bool loop = a < n_loop;
     addEdge(*nodes_.at(ids[static_cast<std::size_t>(a)]), k, S_j_k,
             loop ? settings_.loop_sigma_translation : settings_.bundle_sigma_translation,

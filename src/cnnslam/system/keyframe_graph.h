@@ -84,7 +84,8 @@ struct KeyframeGraphSettings {
   double bundle_max_rotation_from_pair_deg = 3.0;  // an edge's rotation against the pair's essential matrix
   int bundle_fixed = 1;                // oldest key-frames of the window held where the graph has them
   // The older key-frames of the new one's loop edges join its window (placed by the loop's measurement):
-  // the points they share with it give a loop edge as tight as the window's own.
+  // the points they share with it give a second loop edge, from features rather than direct alignment,
+  // at the loop edges' sigmas.
   bool bundle_loops = true;
   int bundle_min_inliers = 60;         // observations left after the outlier pass for the result to count
   int bundle_min_scale_samples = 20;   // points with a network depth in a key-frame to measure its scale
