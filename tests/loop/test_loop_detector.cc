@@ -28,13 +28,13 @@ TEST(LoopDetector, FindsTheSamePlaceWithItsRelativePose) {
   const auto query = detector.extract(gray(b.bgr), b.depth_m, orbit.camera);
   const auto found = detector.query(query, orbit.camera, 3);
   ASSERT_EQ(found.size(), 1u);
-  EXPECT_EQ(found[0].id, 3);
-  EXPECT_GE(found[0].inliers, 25);
+  EXPECT_EQ(found[0].pose.id, 3);
+  EXPECT_GE(found[0].pose.inliers, 25);
   const geometry::SE3 truth = b.T_w_c.inverse() * a.T_w_c;  // T_query_candidate
   ASSERT_GT(angleDeg(truth.so3()), 10.0);
   // The essential matrix from a few dozen ORB inliers at 320x240: 1-2 degrees (no refinement on all inliers).
-  EXPECT_LT(angleDeg(found[0].T_query_candidate.so3() * truth.so3().inverse()), 3.0);
-  EXPECT_LT((found[0].T_query_candidate.translation() - truth.translation()).norm(),
+  EXPECT_LT(angleDeg(found[0].pose.T_query_candidate.so3() * truth.so3().inverse()), 3.0);
+  EXPECT_LT((found[0].pose.T_query_candidate.translation() - truth.translation()).norm(),
             0.2 * truth.translation().norm());
 
   // Only key-frames up to max_id are candidates.
@@ -45,7 +45,7 @@ TEST(LoopDetector, FindsTheSamePlaceWithItsRelativePose) {
   doubled.add(3, doubled.extract(gray(a.bgr), a.depth_m * 2.0, orbit.camera));
   const auto found2 = doubled.query(query, orbit.camera, 3);
   ASSERT_EQ(found2.size(), 1u);
-  EXPECT_LT((found2[0].T_query_candidate.translation() - 2.0 * truth.translation()).norm(),
+  EXPECT_LT((found2[0].pose.T_query_candidate.translation() - 2.0 * truth.translation()).norm(),
             0.4 * truth.translation().norm());
 }
 
@@ -81,6 +81,7 @@ TEST(LoopDetector, RelativePoseOfOneKeyframeFromAnImageTwiceTheDepthsSize) {
   // The same answer as a loop query gets for that key-frame.
   const auto found = detector.query(query, detail, 3);
   ASSERT_EQ(found.size(), 1u);
-  EXPECT_LT(angleDeg(found[0].T_query_candidate.so3() * pose->T_query_candidate.so3().inverse()), 1e-9);
-  EXPECT_EQ(found[0].inliers, pose->inliers);
+  EXPECT_LT(angleDeg(found[0].pose.T_query_candidate.so3() * pose->T_query_candidate.so3().inverse()), 1e-9);
+  EXPECT_EQ(found[0].pose.inliers, pose->inliers);
+  EXPECT_EQ(found[0].inliers, detector.inlierMatches(query, 3, detail)->inliers) << "the matches come with it";
 }

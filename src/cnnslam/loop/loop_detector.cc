@@ -142,9 +142,9 @@ std::optional<FeatureMatches> LoopDetector::inlierMatches(const Features& query,
   return out;
 }
 
-std::vector<LoopCandidate> LoopDetector::query(const Features& query, const camera::PinholeCamera& camera,
-                                               int max_id) const {
-  std::vector<LoopCandidate> out;
+std::vector<FeatureMatches> LoopDetector::query(const Features& query, const camera::PinholeCamera& camera,
+                                                int max_id) const {
+  std::vector<FeatureMatches> out;
   if (query.descriptors.rows < settings_.min_matches) return out;
   // Rank the stored key-frames by matches of the strongest features (brute force: cheap at a few hundred),
   // then match all features and check the geometry for the best few only.
@@ -156,12 +156,10 @@ std::vector<LoopCandidate> LoopDetector::query(const Features& query, const came
   }
   std::stable_sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
   if (static_cast<int>(ranked.size()) > settings_.max_verified) ranked.resize(static_cast<std::size_t>(settings_.max_verified));
-  for (const auto& [n, id] : ranked) {
-    const Entry& e = entries_.at(id);
-    if (auto c = verify(match(query, id, e, settings_.features), e, camera)) out.push_back(*c);
-  }
-  std::sort(out.begin(), out.end(), [](const LoopCandidate& a, const LoopCandidate& b) {
-    return a.inliers != b.inliers ? a.inliers > b.inliers : a.id < b.id;
+  for (const auto& [n, id] : ranked)
+    if (auto m = inlierMatches(query, id, camera)) out.push_back(std::move(*m));
+  std::sort(out.begin(), out.end(), [](const FeatureMatches& a, const FeatureMatches& b) {
+    return a.pose.inliers != b.pose.inliers ? a.pose.inliers > b.pose.inliers : a.pose.id < b.pose.id;
   });
   if (static_cast<int>(out.size()) > settings_.max_candidates) out.resize(static_cast<std::size_t>(settings_.max_candidates));
   return out;

@@ -56,8 +56,9 @@ class LoopDetector {
   Features extract(const cv::Mat& gray8, const cv::Mat& depth, const camera::PinholeCamera& camera) const;
   // Adds (or replaces) a key-frame.
   void add(int id, Features features) { entries_[id] = std::move(features); }
-  // Candidates among the stored key-frames with id <= max_id for a key-frame's features, best first.
-  std::vector<LoopCandidate> query(const Features& features, const camera::PinholeCamera& camera, int max_id) const;
+  // Candidates among the stored key-frames with id <= max_id for a key-frame's features, best first, each
+  // with its inlier matches (what inlierMatches() gives for that key-frame).
+  std::vector<FeatureMatches> query(const Features& features, const camera::PinholeCamera& camera, int max_id) const;
   // The relative pose of a query and one stored key-frame (the same check as a loop's), if it holds.
   std::optional<LoopCandidate> relativePose(const Features& features, int id, const camera::PinholeCamera& camera) const;
   // The same, with the inlier matches (for a bundle adjustment over key-frames).

@@ -528,7 +528,8 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
   std::vector<std::pair<int, int>> new_loops;
   std::map<int, geometry::Sim3> loop_poses;  // loop key-frames for the bundle, where their loops place them
   if (settings_.loop_closure && k.id - settings_.loop_min_separation >= 0) {
-    for (const loop::LoopCandidate& c : loops_.query(features, *feature_camera_, k.id - settings_.loop_min_separation)) {
+    for (loop::FeatureMatches& m : loops_.query(features, *feature_camera_, k.id - settings_.loop_min_separation)) {
+      const loop::LoopCandidate c = m.pose;
       if (std::find(linked.begin(), linked.end(), c.id) != linked.end() || !nodes_.count(c.id)) continue;
       ++candidates;
       const Node& j = *nodes_.at(c.id);
@@ -546,7 +547,10 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
       const geometry::Sim3 S_j_k = settings_.optimise_scale ? *S : geometry::Sim3::fromSE3(S->toSE3());
       addEdge(j, k, S_j_k, settings_.loop_sigma_translation, settings_.loop_sigma_rotation,
               settings_.loop_sigma_log_scale, true);
-      if (settings_.bundle_loops) loop_poses[c.id] = S_w_k * S_j_k.inverse();
+      if (settings_.bundle_loops) {
+        loop_poses[c.id] = S_w_k * S_j_k.inverse();
+        matches_.emplace(c.id, std::move(m));  // the bundle's pair: the query matched and checked it already
+      }
       linked.push_back(c.id);
       new_loops.push_back({c.id, k.id});
       ++loop_edges;
