@@ -363,6 +363,9 @@ RunOutcome runPipeline(const RunArgs& args) {
   run["processing"] = {{"width", args.width}, {"height", args.height}, {"levels", args.levels}};
   run["counts"] = {{"frames", stats.frames},         {"keyframes", stats.keyframes},
                    {"lost_frames", stats.lost_frames}, {"recoveries", stats.recoveries},
+                   {"duplicate_frames", stats.duplicate_frames},
+                   {"hypothesis_recoveries", stats.hypothesis_recoveries},
+                   {"relocalisations", stats.relocalisations}, {"reinitialisations", stats.reinitialisations},
                    {"keyframe_depth_failures", stats.keyframe_depth_failures},
                    {"refined_frames", stats.refined_frames}, {"refined_pixels", stats.refined_pixels}};
   // Quality over frames tracked against an existing key-frame (a new key-frame's own frame says nothing).
@@ -413,8 +416,9 @@ RunOutcome runPipeline(const RunArgs& args) {
                                : ((network ? network->card().name : std::string("simulated network")) +
                                   (args.no_refine ? ", not refined" : ", refined by stereo"))
                                      .c_str());
-  std::printf("  frames %d, key-frames %d, lost %d, recoveries %d\n", stats.frames, stats.keyframes,
-              stats.lost_frames, stats.recoveries);
+  std::printf("  frames %d, key-frames %d, lost %d, recoveries %d, relocalisations %d, re-initialisations %d\n",
+              stats.frames, stats.keyframes, stats.lost_frames, stats.recoveries, stats.relocalisations,
+              stats.reinitialisations);
   std::printf("  %.1f fps overall (%.2f s); tracking median %.2f ms/frame; peak memory %.0f MiB\n",
               wall_s > 0 ? stats.frames / wall_s : 0.0, wall_s, median(tracking_ms), util::peakMemoryMib());
   std::printf("  time per stage (s): align %.2f, refine %.2f, key-frames %.2f, pyramid %.2f, preprocess %.2f\n",

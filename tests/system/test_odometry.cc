@@ -128,7 +128,12 @@ TEST(Odometry, RecoversAgainstAnOlderKeyframe) {
     f.timestamp_s = frames.back().timestamp_s + 1.0 / 30;
     frames.push_back(f);
   }
-  const auto run = runOdometry(frames, synth::synthCamera(o));
+  // The recent key-frames' re-tracking alone (the motion hypotheses find the jump against the active
+  // key-frame too, relocalisation against any).
+  system::OdometrySettings settings;
+  settings.recovery.motion_hypotheses = false;
+  settings.recovery.relocalisation = false;
+  const auto run = runOdometry(frames, synth::synthCamera(o), settings);
   ASSERT_GE(run->stats.keyframes, 2);
   EXPECT_GE(run->stats.recoveries, 1);
   EXPECT_LE(run->stats.lost_frames, 1);
@@ -154,9 +159,125 @@ TEST(Odometry, ARecoveryFurtherThanTheCameraCanHaveMovedIsRefused) {
   }
   system::OdometrySettings settings;
   settings.recovery_max_translation_per_frame = 1e-4;
+  // The gate of re-tracking against recent key-frames alone: relocalisation (which has its own, geometric
+  // check) and re-initialisation off.
+  settings.recovery.relocalisation = false;
+  settings.recovery.reinit_after_s = 1e9;
+  settings.recovery.reinit_after_frames = 1 << 30;
   const auto run = runOdometry(frames, synth::synthCamera(o), settings);
   EXPECT_EQ(run->stats.recoveries, 0);
   EXPECT_GE(run->stats.lost_frames, 10);
+}
+
+// The jump back above with no recent key-frames kept: the frame is found again among all key-frames by its
+// features, aligned from there, and a key-frame is started at the found pose.
+TEST(Odometry, RelocalisesAgainstAnyKeyframeAfterAJumpBack) {
+  auto o = smallSequence(synth::MotionKind::Handheld, 40, 11);
+  auto frames = renderSequence(o);
+  const size_t n = frames.size();
+  for (size_t k = 2; k < 20; ++k) {
+    data::Frame f = frames[k];
+    f.index = static_cast<int>(frames.size());
+    f.timestamp_s = frames.back().timestamp_s + 1.0 / 30;
+    frames.push_back(f);
+  }
+  system::OdometrySettings settings;
+  settings.recovery_keyframes = 0;
+  const auto run = runOdometry(frames, synth::synthCamera(o), settings);
+  ASSERT_GE(run->stats.keyframes, 2);
+  EXPECT_EQ(run->stats.recoveries, 0);
+  EXPECT_GE(run->stats.relocalisations, 1);
+  EXPECT_EQ(run->stats.reinitialisations, 0);
+  EXPECT_LE(run->stats.lost_frames, 1);
+  const auto& traj = run->rec.trajectory;
+  int checked = 0;
+  for (size_t k = 2; k < 20; ++k) {
+    if (!run->rec.frames[n + k - 2].tracked) continue;
+    const geometry::SE3 d = traj[k].T_w_c.inverse() * traj[n + k - 2].T_w_c;
+    EXPECT_LT(d.translation().norm(), 0.005) << "repeat of frame " << k;
+    ++checked;
+  }
+  EXPECT_GE(checked, 15);
+}
+
+// A relocalisation believed only where the features' pose and the direct alignment agree: with a tolerance
+// no two measurements meet, none is made, and the run re-initialises instead of stopping.
+TEST(Odometry, ARelocalisationTheAlignmentDoesNotConfirmIsRefused) {
+  auto o = smallSequence(synth::MotionKind::Handheld, 40, 11);
+  auto frames = renderSequence(o);
+  for (size_t k = 2; k < 40; ++k) {
+    data::Frame f = frames[k];
+    f.index = static_cast<int>(frames.size());
+    f.timestamp_s = frames.back().timestamp_s + 1.0 / 30;
+    frames.push_back(f);
+  }
+  system::OdometrySettings settings;
+  settings.recovery_keyframes = 0;
+  settings.recovery.relocalise_max_translation = 0;
+  settings.recovery.relocalise_max_rotation_deg = 0;
+  const auto run = runOdometry(frames, synth::synthCamera(o), settings);
+  EXPECT_EQ(run->stats.relocalisations, 0);
+  EXPECT_GE(run->stats.reinitialisations, 1);
+  EXPECT_TRUE(run->rec.frames.back().tracked) << "a re-initialised run maps on";
+}
+
+// Repeated captures (a duplicated first frame, as some recordings have, and a frozen stream mid-way) are
+// zero motion: no residual of an image against itself becomes the reference that later frames fail.
+TEST(Odometry, RepeatedFramesAreZeroMotionAndLockNothingOut) {
+  const auto o = smallSequence(synth::MotionKind::Handheld, 90, 11);
+  const auto rendered = renderSequence(o);
+  std::vector<data::Frame> frames;
+  for (size_t i = 0; i < rendered.size(); ++i) {
+    const int copies = i == 0 ? 2 : (i == 45 ? 4 : 1);
+    for (int c = 0; c < copies; ++c) {
+      data::Frame f = rendered[i];
+      f.index = static_cast<int>(frames.size());
+      frames.push_back(f);
+    }
+  }
+  const auto run = runOdometry(frames, synth::synthCamera(o));
+  EXPECT_EQ(run->stats.duplicate_frames, 4);
+  EXPECT_EQ(run->stats.lost_frames, 0);
+  EXPECT_TRUE(run->rec.frames[1].duplicate);
+  EXPECT_EQ(run->rec.trajectory[1].T_w_c.matrix(), run->rec.trajectory[0].T_w_c.matrix());
+  EXPECT_LT(ateSe3(frames, run->rec.trajectory), 0.005);
+}
+
+// Lost for good in the old sense: the camera is covered for a second, then looks at a place no key-frame
+// has seen (another scene). Nothing relocalises it; after reinit_after_s a key-frame starts at the best
+// estimate and the run tracks on to its end.
+TEST(Odometry, ReinitialisesWhenLostAndTracksOn) {
+  const auto o = smallSequence(synth::MotionKind::Handheld, 40, 11);
+  auto frames = renderSequence(o);
+  auto other_options = smallSequence(synth::MotionKind::Handheld, 60, 4);
+  other_options.seed = 4;
+  const auto other = renderSequence(other_options);
+  for (int k = 0; k < 30; ++k) {  // covered: black
+    data::Frame f = frames.back();
+    f.image_bgr = cv::Mat(f.image_bgr.size(), f.image_bgr.type(), cv::Scalar::all(0));
+    frames.push_back(f);
+  }
+  for (const auto& g : other) frames.push_back(g);
+  for (size_t i = 0; i < frames.size(); ++i) {
+    frames[i].index = static_cast<int>(i);
+    frames[i].timestamp_s = static_cast<double>(i) / 30;
+  }
+  const auto run = runOdometry(frames, synth::synthCamera(o));
+  EXPECT_GE(run->stats.reinitialisations, 1);
+  EXPECT_LE(run->stats.reinitialisations, 3);
+  // Black frames are lost, then at most reinit_after_s of the new scene before a key-frame starts there.
+  EXPECT_LE(run->stats.lost_frames, 30 + 16);
+  int tracked_at_end = 0;
+  for (size_t i = frames.size() - 40; i < frames.size(); ++i) tracked_at_end += run->rec.frames[i].tracked;
+  EXPECT_GE(tracked_at_end, 38) << "the run goes on mapping after the re-initialisation";
+  // The new piece is tracked well in itself: its frames' motion relative to its first tracked frame.
+  const size_t first = frames.size() - 40;
+  const geometry::SE3 T_gt0 = *frames[first].T_w_c_gt, T_est0 = run->rec.trajectory[first].T_w_c;
+  for (size_t i = first; i < frames.size(); ++i) {
+    const geometry::SE3 rel_gt = T_gt0.inverse() * *frames[i].T_w_c_gt;
+    const geometry::SE3 rel_est = T_est0.inverse() * run->rec.trajectory[i].T_w_c;
+    EXPECT_LT((rel_gt.inverse() * rel_est).translation().norm(), 0.01) << i;
+  }
 }
 
 TEST(Odometry, DeterministicRunToRun) {

@@ -266,3 +266,27 @@ TEST(KeyframePolicy, DistanceRotationOverlap) {
                "rotation");
   EXPECT_STREQ(p.reason(SE3(), 2.0, 0.3), "overlap");
 }
+
+// The rotation-only pre-alignment: the translation and brightness it was given stay as they are, and at
+// the coarsest level it finds a 3-degree turn about the camera's y axis where a full 6-DoF step, trading
+// rotation for translation, is still a degree off (measured: 0.07 against 0.96 degrees).
+TEST_F(TrackerTest, RotationOnlyAlignmentKeepsTheTranslationAndFindsTheTurn) {
+  const SE3 turn(geometry::SO3::exp(Eigen::Vector3d(0, 3.0 * M_PI / 180, 0)), Eigen::Vector3d::Zero());
+  const View cur = renderView(*scene_, ref_view_.T_w_c * turn);
+  cur_pyr_->build(cur.gray);
+  const SE3 truth = cur.T_w_c.inverse() * ref_view_.T_w_c;
+  const SE3 init;  // identity
+  const int coarsest = reference_.numLevels() - 1;
+  const tracking::TrackingResult r = tracker_.track(reference_, *cur_pyr_, init, 0.01f, 2.0f, 0, coarsest, true);
+  EXPECT_EQ(r.T_cur_ref.translation(), init.translation()) << "rotation only: the translation is not estimated";
+  EXPECT_EQ(r.brightness_a, 0.01f);
+  EXPECT_EQ(r.brightness_b, 2.0f);
+  const tracking::TrackingResult six = tracker_.track(reference_, *cur_pyr_, init, 0, 0, 0, coarsest, false);
+  EXPECT_LT(rotErrDeg(r.T_cur_ref, truth), 0.3);
+  EXPECT_LT(rotErrDeg(r.T_cur_ref, truth), 0.5 * rotErrDeg(six.T_cur_ref, truth));
+  // And from there the full tracker converges to the truth.
+  const tracking::TrackingResult full = tracker_.track(reference_, *cur_pyr_, r.T_cur_ref);
+  EXPECT_TRUE(full.ok) << full.failure;
+  EXPECT_LT(rotErrDeg(full.T_cur_ref, truth), 0.1);
+  EXPECT_LT(transErr(full.T_cur_ref, truth), 0.003);
+}

@@ -25,6 +25,17 @@ struct FrameReport {
   double preprocess_ms = 0.0, pyramid_ms = 0.0, align_ms = 0.0, keyframe_ms = 0.0, refine_ms = 0.0;
   std::array<int, 6> iterations{};
   std::string failure;       // why tracking failed, when it did
+  // How the pose was found when the constant-velocity guess failed (at most one is set).
+  bool duplicate = false;     // the image is the previous one again (a repeated frame): zero motion
+  bool relocalised = false;   // found again among all key-frames (features, then direct alignment)
+  bool reinitialised = false; // lost too long: a new key-frame started here at the best pose estimate
+};
+
+// How a key-frame's pose relates to its parent's.
+enum class ParentLink {
+  Tracked,        // tracked from the parent: the odometry's relative pose is a measurement
+  Relocalised,    // found again against the parent by features and direct alignment (the parent may be old)
+  Reinitialised,  // started after tracking was lost: its pose relative to the parent is a guess
 };
 
 // A key-frame is reported twice: when it is made (final = false), and with its refined depth when it stops
@@ -32,6 +43,7 @@ struct FrameReport {
 struct KeyframeReport {
   int id = 0;
   int parent_id = -1;        // the key-frame it was tracked from when it was made (-1: the first)
+  ParentLink parent_link = ParentLink::Tracked;
   bool final = false;
   int frame_index = 0;
   double timestamp_s = 0.0;

@@ -49,17 +49,23 @@ bool CnnDepthSource::complete(const KeyframeDepthRequest& request, Prediction pr
     depth::warpDepth(*request.previous_depth_m, request.previous_var_m2 ? *request.previous_var_m2 : cv::Mat(),
                      request.to_processing.output(), T_new_prev, warped, warped_var, settings_.sigma_p2);
   }
+  // A relative prediction is brought to the map by its median ratio to the neighbour's depth; where there is
+  // no neighbour in view (the first key-frame, or one made after tracking was lost) the last fit is still the
+  // best estimate of the map's units per network unit (1, the network's nominal scale, before any fit).
   last_scale_ = 1.0;
-  if (!prediction.metric && !warped.empty()) {
-    const double s = depth::medianDepthRatio(warped, depth_m);
-    if (s > 0) {
-      last_scale_ = s;
-      depth_m *= s;
-      spdlog::debug("key-frame at frame {}: scale fit {:.4f}", request.raw.index, s);
-    } else {
-      spdlog::warn("key-frame at frame {}: too little overlap with the previous key-frame to fix the depth "
-                   "scale; keeping the network's nominal scale", request.raw.index);
+  if (!prediction.metric) {
+    last_scale_ = map_scale_;
+    if (!warped.empty()) {
+      const double s = depth::medianDepthRatio(warped, depth_m);
+      if (s > 0) {
+        last_scale_ = map_scale_ = s;
+        spdlog::debug("key-frame at frame {}: scale fit {:.4f}", request.raw.index, s);
+      } else {
+        spdlog::warn("key-frame at frame {}: too little overlap with the previous key-frame to fix the depth "
+                     "scale; keeping the last key-frame's ({:.3f})", request.raw.index, map_scale_);
+      }
     }
+    if (last_scale_ != 1.0) depth_m *= last_scale_;
   }
 
   network_depth_m_ = depth_m.clone();

@@ -47,6 +47,7 @@ class CnnDepthSource : public KeyframeDepthSource {
   std::string name_;
   CnnDepthSettings settings_;
   double last_scale_ = 1.0;
+  double map_scale_ = 1.0;   // the last fitted scale (map units per network unit)
   cv::Mat network_depth_m_;  // the last prediction at the map's scale
 };
 

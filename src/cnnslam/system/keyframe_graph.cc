@@ -457,7 +457,10 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
   }
   // Tracking edge: the odometry's relative pose, the scale from the depth maps (kept at 1 if they do not overlap).
   const geometry::SE3 T_p_k = parent->T_w_kf_odometry.inverse() * k.T_w_kf_odometry;
-  double rho = depthRatio(*parent, k, T_p_k.inverse());
+  // After a re-initialisation the relative pose is the odometry's guess of where the camera was when it was
+  // lost: a loose edge, which a later loop, relocalisation or the bundle's features measure.
+  const bool guessed = r.parent_link == publish::ParentLink::Reinitialised;
+  double rho = guessed ? 1.0 : depthRatio(*parent, k, T_p_k.inverse());
   if (!(rho > 0) || !settings_.optimise_scale) rho = 1.0;
   geometry::Sim3 S_p_k = geometry::Sim3::fromSE3(T_p_k, 1.0 / rho);
   // Its rotation from the two key-frames' features where they give one near the odometry's; the
@@ -474,8 +477,12 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
   spdlog::debug("key-frame {}: parent {}, depth ratio {:.3f}", k.id, parent->id, rho);
   // Placed where the graph has its parent, so earlier corrections carry over to it.
   graph_.addNode(k.id, graph_.pose(parent->id) * S_p_k);
-  addEdge(*parent, k, S_p_k, settings_.tracking_sigma_translation, tracking_sigma_rotation,
-          settings_.tracking_sigma_log_scale, false);
+  if (guessed)
+    addEdge(*parent, k, S_p_k, settings_.reinit_sigma, R_p_k ? tracking_sigma_rotation : settings_.reinit_sigma,
+            settings_.reinit_sigma, false);
+  else
+    addEdge(*parent, k, S_p_k, settings_.tracking_sigma_translation, tracking_sigma_rotation,
+            settings_.tracking_sigma_log_scale, false);
   int view_edges = 0, loop_edges = 0, attempts = 0, rejected = 0, candidates = 0, rotation_edges = 0;
   std::vector<int> linked{parent->id};
 

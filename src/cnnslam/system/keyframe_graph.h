@@ -52,6 +52,9 @@ struct KeyframeGraphSettings {
   double tracking_sigma_translation = 0.03, tracking_sigma_rotation = 0.02, tracking_sigma_log_scale = 0.03;
   double view_sigma_translation = 0.02, view_sigma_rotation = 0.01, view_sigma_log_scale = 0.03;
   double loop_sigma_translation = 0.1, loop_sigma_rotation = 0.1, loop_sigma_log_scale = 0.05;
+  // The edge to a re-initialised key-frame's parent (its pose was a guess): translation, rotation (rad)
+  // and log scale all this loose, unless the two key-frames' features give the rotation.
+  double reinit_sigma = 1.0;
   // A view alignment is kept when its two directions agree this well (translation relative to the mean depth).
   double view_max_reciprocal_translation = 0.03, view_max_reciprocal_rotation_deg = 1.5;
   double max_log_scale_inconsistency = 0.1;  // the depth ratio one way against the other way (views and loops)

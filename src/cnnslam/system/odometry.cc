@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <future>
+#include <limits>
 
 #include <opencv2/imgproc.hpp>
 
@@ -57,13 +58,16 @@ Odometry::Odometry(const camera::PinholeCamera& input_camera, OdometrySettings s
       depth_source_(depth_source),
       sink_(sink),
       tracker_(settings.tracker),
-      current_(std::make_unique<image::Pyramid>(settings.width, settings.height, settings.pyramid_levels)) {}
+      current_(std::make_unique<image::Pyramid>(settings.width, settings.height, settings.pyramid_levels)),
+      relocaliser_(settings.recovery.features),
+      no_depth_(cv::Mat::zeros(1, 1, CV_32F)) {}
 
-bool Odometry::makeKeyframe(const data::Frame& frame, const cv::Mat& image_proc, const geometry::SE3& T_w_c) {
+bool Odometry::makeKeyframe(const data::Frame& frame, const cv::Mat& image_proc, const geometry::SE3& T_w_c,
+                            const NewKeyframe& how) {
   // The frame's pyramid goes with the key-frame; the next frame gets a fresh one.
   std::unique_ptr<image::Pyramid> pyramid = std::move(current_);
   current_ = std::make_unique<image::Pyramid>(settings_.width, settings_.height, settings_.pyramid_levels);
-  if (settings_.async_keyframes && active_ && depth_source_.slow()) {
+  if (how.background && settings_.async_keyframes && active_ && depth_source_.slow()) {
     // The network runs in the background; frames go on being tracked against the active key-frame.
     auto pending = std::make_unique<PendingKeyframe>();
     pending->raw = frame;
@@ -78,24 +82,30 @@ bool Odometry::makeKeyframe(const data::Frame& frame, const cv::Mat& image_proc,
     pending_ = std::move(pending);  // only once the thread runs (std::async may throw)
     return false;
   }
-  return completeKeyframe(frame, image_proc, T_w_c, std::move(pyramid), depth_source_.predict(frame, undistorter_));
+  return completeKeyframe(frame, image_proc, T_w_c, std::move(pyramid), depth_source_.predict(frame, undistorter_),
+                          how);
 }
 
 bool Odometry::completePending(bool wait) {
   if (!pending_) return false;
   if (!wait && pending_->prediction.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return false;
   std::unique_ptr<PendingKeyframe> p = std::move(pending_);
-  return completeKeyframe(p->raw, p->image_proc, p->T_w_c, std::move(p->pyramid), p->prediction.get());
+  // Made from a tracked frame of the active key-frame (pending ones are never made while lost).
+  NewKeyframe how;
+  how.depth_reference = active_.get();
+  how.parent_id = active_ ? active_->id : -1;
+  return completeKeyframe(p->raw, p->image_proc, p->T_w_c, std::move(p->pyramid), p->prediction.get(), how);
 }
 
 bool Odometry::completeKeyframe(const data::Frame& frame, const cv::Mat& image_proc, const geometry::SE3& T_w_c,
-                                std::unique_ptr<image::Pyramid> pyramid, KeyframeDepthSource::Prediction prediction) {
+                                std::unique_ptr<image::Pyramid> pyramid, KeyframeDepthSource::Prediction prediction,
+                                const NewKeyframe& how) {
   cv::Mat depth, var;
   KeyframeDepthRequest request{frame, undistorter_, image_proc, T_w_c, nullptr, nullptr, geometry::SE3()};
-  if (active_) {
-    request.previous_depth_m = &active_->depth_m;
-    request.previous_var_m2 = &active_->depth_var_m2;
-    request.T_w_previous = active_->T_w_kf;
+  if (how.depth_reference) {
+    request.previous_depth_m = &how.depth_reference->depth_m;
+    request.previous_var_m2 = &how.depth_reference->depth_var_m2;
+    request.T_w_previous = how.depth_reference->T_w_kf;
   }
   if (!depth_source_.complete(request, std::move(prediction), depth, var)) {
     ++stats_.keyframe_depth_failures;
@@ -108,7 +118,8 @@ bool Odometry::completeKeyframe(const data::Frame& frame, const cv::Mat& image_p
     return false;
   }
   kf->id = next_keyframe_id_++;
-  kf->parent_id = active_ ? active_->id : -1;
+  kf->parent_id = how.parent_id;
+  kf->link = how.link;
   kf->frame_index = frame.index;
   kf->T_w_kf = T_w_c;
   kf->depth_m = depth;
@@ -122,10 +133,16 @@ bool Odometry::completeKeyframe(const data::Frame& frame, const cv::Mat& image_p
     detail_undistorter_.apply(gray, kf->gray8_detail);
   }
   kf->network_depth_m = depth_source_.networkDepth();
+  if (settings_.recovery.relocalisation)
+    relocaliser_.add(kf->id, relocaliser_.extract(image_proc, depth, undistorter_.output()));
+  keyframes_[kf->id] = kf;
   if (active_) {
     reportKeyframe(*active_, true);
     recent_.push_front(active_);
-    while (static_cast<int>(recent_.size()) > settings_.recovery_keyframes) recent_.pop_back();
+    while (static_cast<int>(recent_.size()) > settings_.recovery_keyframes) {
+      retire(*recent_.back());
+      recent_.pop_back();
+    }
   }
   active_ = kf;
   ++stats_.keyframes;
@@ -133,10 +150,19 @@ bool Odometry::completeKeyframe(const data::Frame& frame, const cv::Mat& image_p
   return true;
 }
 
+void Odometry::retire(Keyframe& kf) {
+  // Tracking needs its reference points, relocalisation its pose and depth; the rest was reported.
+  kf.pyramid.reset();
+  kf.image_bgr.release();
+  kf.gray8_detail.release();
+  kf.network_depth_m.release();
+}
+
 void Odometry::reportKeyframe(const Keyframe& kf, bool final) {
   publish::KeyframeReport report;
   report.id = kf.id;
   report.parent_id = kf.parent_id;
+  report.parent_link = kf.link;
   report.final = final;
   report.frame_index = kf.frame_index;
   report.timestamp_s = kf.timestamp_s;
@@ -219,7 +245,7 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
 
   if (!active_) {
     t0 = Clock::now();
-    const bool made = makeKeyframe(frame, image_proc_, T_w_pred);
+    const bool made = makeKeyframe(frame, image_proc_, T_w_pred, NewKeyframe{});
     report.keyframe_ms = ms_since(t0);
     if (!made) {
       report.failure = "no usable depth for the first key-frame";
@@ -232,6 +258,25 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
     T_w_last_ = T_w_pred;
     T_last_prev_ = geometry::SE3();
     have_last_ = true;
+    last_tracked_timestamp_s_ = frame.timestamp_s;
+    image_proc_.copyTo(previous_image_);
+    return finish(report);
+  }
+
+  // The same capture again (a camera or a recording that repeats frames): zero motion. Tracked as such,
+  // it would give a residual of nothing but interpolation, which says nothing of the residuals to come.
+  const bool duplicate =
+      previous_image_.size() == image_proc_.size() &&
+      cv::norm(image_proc_, previous_image_, cv::NORM_L1) / static_cast<double>(image_proc_.total()) <
+          settings_.recovery.duplicate_max_difference * settings_.tracker.image_noise_sigma;
+  image_proc_.copyTo(previous_image_);
+  if (duplicate && frames_since_tracked_ == 0) {
+    report.T_w_c = T_w_last_;
+    report.tracked = true;
+    report.duplicate = true;
+    report.keyframe_id = active_->id;
+    ++stats_.duplicate_frames;
+    last_tracked_timestamp_s_ = frame.timestamp_s;
     return finish(report);
   }
 
@@ -251,6 +296,29 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
   t0 = Clock::now();
   tracking::TrackingResult result = attempt(*active_, T_w_pred);
   if (!result.ok) result = attempt(*active_, T_w_last_);  // the constant-velocity guess may be what failed
+  if (!result.ok && pending_) {
+    // The key-frame being made is nearer than the active one (that is why it was started): wait for it
+    // rather than lose the frame against a key-frame the camera is leaving.
+    const auto t_wait = Clock::now();
+    if (completePending(true)) {
+      keyframe_changed = true;
+      a_last_ = b_last_ = 0;
+      result = attempt(*active_, T_w_pred);
+      if (!result.ok) result = attempt(*active_, T_w_last_);
+    }
+    report.keyframe_ms += ms_since(t_wait);
+  }
+  if (!result.ok && settings_.recovery.motion_hypotheses) {
+    tracking::TrackingResult r = trackHypotheses(*active_);
+    if (r.ok) ++stats_.hypothesis_recoveries;
+    if (r.ok || r.usable_share > result.usable_share) result = r;
+  }
+  // While lost, the best estimate of the pose: an alignment that held geometrically (enough of the key-frame
+  // fits) but failed a residual test is nearer the truth than the last tracked pose.
+  if (!result.ok && result.usable_share >= settings_.tracker.min_usable_share && result.failure != std::string("diverged"))
+    T_w_best_lost_ = active_->T_w_kf * result.T_cur_ref.inverse();
+  else if (!result.ok && frames_since_tracked_ == 0)
+    T_w_best_lost_ = T_w_last_;
   if (!result.ok) {
     // Older key-frames, from the last pose and from the key-frame's own pose (the camera came back there).
     for (auto it = recent_.begin(); it != recent_.end(); ++it) {
@@ -280,6 +348,40 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
       }
     }
   }
+  if (!result.ok && !pending_) {
+    if (relocalise(frame, report)) {
+      report.align_ms = ms_since(t0);
+      return finish(report);
+    }
+    const double lost_s = std::abs(frame.timestamp_s - last_tracked_timestamp_s_);
+    if (frames_since_tracked_ + 1 >= settings_.recovery.reinit_after_frames ||
+        lost_s >= settings_.recovery.reinit_after_s) {
+      // Lost too long: map on from here. The new key-frame's depth cannot be brought to the old one's (the
+      // pose between them is a guess); the depth source keeps the map's last scale.
+      NewKeyframe how;
+      how.parent_id = active_->id;
+      how.link = publish::ParentLink::Reinitialised;
+      how.background = false;
+      const geometry::SE3 T_w_c = T_w_best_lost_;
+      if (makeKeyframe(frame, image_proc_, T_w_c, how)) {
+        spdlog::debug("frame {}: lost for {:.2f} s; re-initialised with key-frame {}", frame.index, lost_s, active_->id);
+        ++stats_.reinitialisations;
+        report.reinitialised = true;
+        report.new_keyframe = true;
+        report.keyframe_id = active_->id;
+        report.T_w_c = T_w_c;
+        report.failure = "lost; re-initialised here";
+        T_w_last_ = T_w_c;
+        T_last_prev_ = geometry::SE3();
+        a_last_ = b_last_ = 0;
+        typical_rms_ = 0;  // the new key-frame's residuals are its own
+        frames_since_tracked_ = 0;
+        last_tracked_timestamp_s_ = frame.timestamp_s;
+        report.align_ms = ms_since(t0);
+        return finish(report);
+      }
+    }
+  }
   report.align_ms = ms_since(t0);
   report.iterations = result.iterations;
   report.keyframe_id = active_->id;
@@ -291,6 +393,7 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
     return finish(report);
   }
   frames_since_tracked_ = 0;
+  last_tracked_timestamp_s_ = frame.timestamp_s;
   const geometry::SE3 T_w_c = active_->T_w_kf * result.T_cur_ref.inverse();
   report.T_w_c = T_w_c;
   report.tracked = true;
@@ -316,7 +419,10 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
       settings_.keyframes.reason(result.T_cur_ref, active_->reference.meanDepth(), result.inside_share,
                                  result.residual_rms, typical_before)) {
     t0 = Clock::now();
-    const bool made = makeKeyframe(frame, image_proc_, T_w_c);
+    NewKeyframe how;
+    how.depth_reference = active_.get();
+    how.parent_id = active_->id;
+    const bool made = makeKeyframe(frame, image_proc_, T_w_c, how);
     report.keyframe_ms += ms_since(t0);
     if (made) {
       report.new_keyframe = true;
@@ -326,6 +432,94 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
     }
   }
   return finish(report);
+}
+
+tracking::TrackingResult Odometry::trackHypotheses(const Keyframe& kf) {
+  const tracking::ReferenceFrame& ref = kf.reference;
+  const int coarsest = std::min(ref.numLevels(), current_->numLevels()) - 1;
+  // Frames since the last tracked pose: the velocity's guess is that many steps of it.
+  const double n = frames_since_tracked_ + 1.0;
+  const geometry::SE3::Tangent xi = T_last_prev_.log();
+  std::vector<geometry::SE3> guesses;  // T_w_c
+  for (const double s : {1.0, 0.5, 2.0, 0.0}) guesses.push_back(T_w_last_ * geometry::SE3::exp(s * n * xi));
+  const double angle = settings_.recovery.hypothesis_rotation_deg * 3.14159265358979323846 / 180.0;
+  for (int axis = 0; axis < 3; ++axis)
+    for (const double sign : {1.0, -1.0}) {
+      Eigen::Vector3d w = Eigen::Vector3d::Zero();
+      w[axis] = sign * angle;
+      guesses.push_back(guesses.front() * geometry::SE3(geometry::SO3::exp(w), Eigen::Vector3d::Zero()));
+    }
+  // Each at the coarsest level: rotation first (a fast turn is what breaks the velocity's guess most), then
+  // all six; ranked by the share of the key-frame's points that fit (what is inside and agrees).
+  struct Scored {
+    tracking::TrackingResult coarse;
+    float score;
+  };
+  std::vector<Scored> scored;
+  for (const geometry::SE3& T_w_c : guesses) {
+    const geometry::SE3 T_c_kf = T_w_c.inverse() * kf.T_w_kf;
+    const tracking::TrackingResult r1 = tracker_.track(ref, *current_, T_c_kf, a_last_, b_last_, 0, coarsest, true);
+    const tracking::TrackingResult r2 =
+        tracker_.track(ref, *current_, r1.T_cur_ref, r1.brightness_a, r1.brightness_b, 0, coarsest, false);
+    scored.push_back({r2, r2.usable_share});
+  }
+  std::stable_sort(scored.begin(), scored.end(), [](const Scored& a, const Scored& b) { return a.score > b.score; });
+  tracking::TrackingResult best;
+  for (int i = 0; i < std::min<int>(settings_.recovery.hypotheses_tracked, static_cast<int>(scored.size())); ++i) {
+    const tracking::TrackingResult& c = scored[static_cast<size_t>(i)].coarse;
+    tracking::TrackingResult r =
+        tracker_.track(ref, *current_, c.T_cur_ref, c.brightness_a, c.brightness_b, typical_rms_);
+    if (r.ok) return r;
+    if (i == 0 || r.usable_share > best.usable_share) best = r;
+  }
+  return best;
+}
+
+bool Odometry::relocalise(const data::Frame& frame, publish::FrameReport& report) {
+  if (!settings_.recovery.relocalisation || relocaliser_.size() == 0) return false;
+  const camera::PinholeCamera& cam = undistorter_.output();
+  const loop::LoopDetector::Features features = relocaliser_.extract(image_proc_, no_depth_, cam);
+  for (const loop::FeatureMatches& m : relocaliser_.query(features, cam, std::numeric_limits<int>::max())) {
+    const auto found = keyframes_.find(m.pose.id);
+    if (found == keyframes_.end()) continue;
+    const std::shared_ptr<Keyframe> kf = found->second;
+    // Direct alignment from the features' pose, fresh (no residual history: this is another place).
+    const tracking::TrackingResult r = tracker_.track(kf->reference, *current_, m.pose.T_query_candidate);
+    if (!r.ok) continue;
+    // Two measurements of one pose, from different evidence: believed where they agree.
+    const geometry::SE3 D = m.pose.T_query_candidate.inverse() * r.T_cur_ref;
+    const double moved = D.translation().norm() / std::max(1e-6, kf->reference.meanDepth());
+    const double turned = D.so3().log().norm() * 180.0 / 3.14159265358979323846;
+    if (moved > settings_.recovery.relocalise_max_translation || turned > settings_.recovery.relocalise_max_rotation_deg) {
+      spdlog::debug("frame {}: relocalisation against key-frame {}: features and alignment disagree by {:.2f} mean "
+                    "depths, {:.1f} deg", frame.index, kf->id, moved, turned);
+      continue;
+    }
+    const geometry::SE3 T_w_c = kf->T_w_kf * r.T_cur_ref.inverse();
+    NewKeyframe how;
+    how.depth_reference = kf.get();
+    how.parent_id = kf->id;
+    how.link = publish::ParentLink::Relocalised;
+    how.background = false;
+    if (!makeKeyframe(frame, image_proc_, T_w_c, how)) return false;
+    spdlog::debug("frame {}: relocalised against key-frame {} ({} inliers)", frame.index, kf->id, m.pose.inliers);
+    ++stats_.relocalisations;
+    report.relocalised = true;
+    report.tracked = true;
+    report.new_keyframe = true;
+    report.keyframe_id = active_->id;
+    report.T_w_c = T_w_c;
+    report.usable_share = r.usable_share;
+    report.residual_rms = r.residual_rms;
+    T_w_last_ = T_w_c;
+    T_last_prev_ = geometry::SE3();
+    a_last_ = b_last_ = 0;
+    typical_rms_ = 0;
+    frames_since_tracked_ = 0;
+    last_tracked_timestamp_s_ = frame.timestamp_s;
+    return true;
+  }
+  return false;
 }
 
 }  // namespace cnnslam::system

@@ -3,6 +3,7 @@
 // active key-frame, and a new key-frame is started when the pose is far from it. Key-frame depth comes
 // from a KeyframeDepthSource (the sensor in RGB-D mode; the CNN and stereo refinement in monocular mode).
 #include <deque>
+#include <map>
 #include <future>
 #include <memory>
 #include <optional>
@@ -11,6 +12,7 @@
 #include "cnnslam/camera/undistorter.h"
 #include "cnnslam/data/frame.h"
 #include "cnnslam/image/pyramid.h"
+#include "cnnslam/loop/loop_detector.h"
 #include "cnnslam/publish/output_sink.h"
 #include "cnnslam/tracking/direct_tracker.h"
 #include "cnnslam/tracking/keyframe_policy.h"
@@ -72,19 +74,50 @@ struct RefinementSettings {
   int rebuild_every = 3;       // refresh the tracker's reference points after this many refined frames
 };
 
+// What the odometry does when the constant-velocity guess fails, in order (issue 15): other motion
+// hypotheses against the active key-frame; the recent key-frames; relocalisation among all key-frames;
+// and, lost for longer than reinit_after_s, a new key-frame at the best pose estimate. No state is final.
+struct RecoverySettings {
+  // DSO's hypotheses (Engel et al., PAMI 2018): the velocity at half, once and twice its length, zero
+  // motion, and small rotations about each camera axis on top of the velocity guess; each pre-aligned
+  // in rotation alone, then in 6 DoF, at the coarsest pyramid level, and the best two tracked in full.
+  bool motion_hypotheses = true;
+  double hypothesis_rotation_deg = 3.0;
+  int hypotheses_tracked = 2;
+  // A frame whose image differs from the previous one by less than this share of the image noise (mean
+  // absolute difference, grey levels over TrackerSettings::image_noise_sigma) is the same capture again:
+  // zero motion. Two real captures differ by at least their noise (2 sigma / sqrt(pi) for Gaussian noise).
+  double duplicate_max_difference = 0.1;
+  // Relocalisation: each key-frame's ORB features at the processing resolution, with their depth, in a
+  // database of every key-frame; a lost frame is matched against all of them (loop/loop_detector.h: the
+  // essential matrix's inliers, the translation's length from the key-frame's depth), then aligned
+  // directly from that pose, and believed only when the two agree (translation relative to the key-frame's
+  // mean depth, rotation).
+  bool relocalisation = true;
+  loop::LoopDetectorSettings features{500, 200, 0.8f, 30, 25, 1.5f, 1000, 3, 2};
+  double relocalise_max_translation = 0.15;
+  double relocalise_max_rotation_deg = 5.0;
+  // Lost for this long (or this many frames, whichever comes first: timestamps may not advance): a new
+  // key-frame from the current frame at the best pose estimate, its depth the network's at the map's last
+  // scale; the pose graph ties it to the rest with a loose edge until a loop or relocalisation measures it.
+  double reinit_after_s = 0.5;
+  int reinit_after_frames = 15;
+};
+
 struct OdometrySettings {
   int width = 320, height = 240;   // processing resolution (the paper's)
   int pyramid_levels = 4;
   tracking::SelectionSettings selection;
   tracking::TrackerSettings tracker;
   tracking::KeyframePolicy keyframes;
-  int recovery_keyframes = 5;      // older key-frames kept for re-tracking after a failure
+  int recovery_keyframes = 5;      // older key-frames kept at full resolution for re-tracking after a failure
   // A recovery is believed only if the camera moved at most this far from its last tracked pose, per frame
   // since then: translation relative to the key-frame's mean depth, and rotation. A hand-held camera at
   // 30 Hz moves a few centimetres per frame; on 7-Scenes a recovery 2.5 mean depths away in one frame
   // (converged on the wrong place) sent the rest of the run off by metres.
   double recovery_max_translation_per_frame = 0.1;
   double recovery_max_rotation_deg_per_frame = 10.0;
+  RecoverySettings recovery;
   RefinementSettings refinement;
   // Run a slow depth source (a network) in the background while frames are tracked against the active
   // key-frame (the paper's threads); the new key-frame becomes active once its depth is there. Results then
@@ -97,6 +130,9 @@ struct OdometrySettings {
 
 struct OdometryStats {
   int frames = 0, keyframes = 0, lost_frames = 0, recoveries = 0;
+  int duplicate_frames = 0;        // the previous image again: zero motion
+  int hypothesis_recoveries = 0;   // tracked from another motion hypothesis than the velocity's
+  int relocalisations = 0, reinitialisations = 0;
   int keyframe_depth_failures = 0;
   int refined_frames = 0;          // frames whose stereo was fused into the key-frame
   long refined_pixels = 0;
@@ -129,6 +165,7 @@ class Odometry {
   struct Keyframe {
     int id = 0;
     int parent_id = -1;
+    publish::ParentLink link = publish::ParentLink::Tracked;
     int frame_index = 0;
     geometry::SE3 T_w_kf;
     cv::Mat depth_m, depth_var_m2;  // processing resolution
@@ -148,11 +185,26 @@ class Odometry {
     std::future<KeyframeDepthSource::Prediction> prediction;
     int frames_since = 0;
   };
-  // Makes a key-frame of the current frame (its pyramid is current_); with async_keyframes it may only
-  // start one (pending_) and return false.
-  bool makeKeyframe(const data::Frame& frame, const cv::Mat& image_proc, const geometry::SE3& T_w_c);
+  // Makes a key-frame of the current frame (its pyramid is current_); with async_keyframes and
+  // `background` it may only start one (pending_) and return false. `depth_reference`: the key-frame whose
+  // depth the new one is brought to (eq. 6-9; nullptr: none in view).
+  struct NewKeyframe {
+    const Keyframe* depth_reference = nullptr;
+    int parent_id = -1;
+    publish::ParentLink link = publish::ParentLink::Tracked;
+    bool background = true;  // may be completed later (async_keyframes)
+  };
+  bool makeKeyframe(const data::Frame& frame, const cv::Mat& image_proc, const geometry::SE3& T_w_c,
+                    const NewKeyframe& how);
   bool completeKeyframe(const data::Frame& frame, const cv::Mat& image_proc, const geometry::SE3& T_w_c,
-                        std::unique_ptr<image::Pyramid> pyramid, KeyframeDepthSource::Prediction prediction);
+                        std::unique_ptr<image::Pyramid> pyramid, KeyframeDepthSource::Prediction prediction,
+                        const NewKeyframe& how);
+  // The active key-frame from the motion hypotheses (RecoverySettings); the best failed result if none holds.
+  tracking::TrackingResult trackHypotheses(const Keyframe& kf);
+  // Looks the frame up among all key-frames; on success a key-frame is started at the found pose.
+  bool relocalise(const data::Frame& frame, publish::FrameReport& report);
+  // A key-frame leaves the recent ones: only what tracking and relocalisation need of it stays.
+  static void retire(Keyframe& kf);
   // Makes the pending key-frame active if its depth is ready (or waits for it); true when one was made.
   bool completePending(bool wait);
   void refineKeyframe(const geometry::SE3& T_cur_kf);
@@ -170,7 +222,13 @@ class Odometry {
   cv::Mat stereo_depth_, stereo_var_;
   std::shared_ptr<Keyframe> active_;
   std::unique_ptr<PendingKeyframe> pending_;
-  std::deque<std::shared_ptr<Keyframe>> recent_;  // for recovery
+  std::deque<std::shared_ptr<Keyframe>> recent_;  // for recovery, at full resolution
+  std::map<int, std::shared_ptr<Keyframe>> keyframes_;  // every key-frame, for relocalisation
+  loop::LoopDetector relocaliser_;
+  cv::Mat previous_image_;                         // the last frame's processing image (repeated frames)
+  cv::Mat no_depth_;                               // a 1x1 zero depth for features of a frame
+  geometry::SE3 T_w_best_lost_;                    // best pose estimate while lost (for re-initialisation)
+  double last_tracked_timestamp_s_ = 0;
   geometry::SE3 T_w_initial_;
   geometry::SE3 T_w_last_, T_last_prev_;          // last pose and the last inter-frame motion (velocity)
   float a_last_ = 0, b_last_ = 0;

@@ -58,7 +58,7 @@ void DirectTracker::evaluate(const LevelPoints& pts, const image::PyramidLevel& 
 
 TrackingResult DirectTracker::track(const ReferenceFrame& reference, const image::Pyramid& current,
                                     const geometry::SE3& T_cur_ref_init, float a_init, float b_init,
-                                    float typical_rms, int finest_level) {
+                                    float typical_rms, int finest_level, bool rotation_only) {
   TrackingResult result;
   result.T_cur_ref = T_cur_ref_init;
   result.brightness_a = a_init;
@@ -99,11 +99,22 @@ TrackingResult DirectTracker::track(const ReferenceFrame& reference, const image
       if (normal.good < 6) break;
       Eigen::Matrix<double, 8, 8> A = normal.H;
       for (int d = 0; d < 8; ++d) A(d, d) *= 1.0 + lambda;
+      Eigen::Matrix<double, 8, 1> g = normal.g;
+      if (rotation_only) {
+        // Hold translation and brightness: their rows and columns become the identity, their gradient zero,
+        // so their step is zero and the rest is the rotation's own solve.
+        for (const int d : {0, 1, 2, 6, 7}) {
+          A.row(d).setZero();
+          A.col(d).setZero();
+          A(d, d) = 1;
+          g(d) = 0;
+        }
+      }
       Eigen::Matrix<double, 8, 1> delta = Eigen::Matrix<double, 8, 1>::Zero();
       if (settings_.estimate_brightness)
-        delta = -A.ldlt().solve(normal.g);
+        delta = -A.ldlt().solve(g);
       else
-        delta.head<6>() = -A.topLeftCorner<6, 6>().ldlt().solve(normal.g.head<6>());
+        delta.head<6>() = -A.topLeftCorner<6, 6>().ldlt().solve(g.head<6>());
       if (!delta.allFinite()) break;
       const geometry::SE3 T_new = geometry::SE3::exp(delta.head<6>()) * T;
       const double a_new = settings_.estimate_brightness ? a + delta(6) : 0.0;

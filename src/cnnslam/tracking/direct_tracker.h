@@ -96,9 +96,13 @@ class DirectTracker {
   // an all-black frame, a frame with no overlap or no valid reference depth gives ok = false.
   // `typical_rms` (> 0) is the residual rms of recent good frames: a result much worse than that is a
   // converged wrong alignment, since the absolute level depends on the camera's noise and blur.
+  // `finest_level` > 0 stops coarser (the quality figures are then that level's); `rotation_only` keeps the
+  // translation of T_cur_ref_init and the brightness (a_init, b_init) and estimates the rotation alone: a
+  // pre-alignment for fast turns, where a full step from a wrong start trades rotation for translation (and
+  // a free brightness model absorbs what the wrong rotation leaves).
   TrackingResult track(const ReferenceFrame& reference, const image::Pyramid& current,
                        const geometry::SE3& T_cur_ref_init, float a_init = 0.0f, float b_init = 0.0f,
-                       float typical_rms = 0.0f, int finest_level = 0);
+                       float typical_rms = 0.0f, int finest_level = 0, bool rotation_only = false);
 
  private:
   struct Normal {
