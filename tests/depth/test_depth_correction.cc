@@ -103,5 +103,27 @@ TEST(DepthCorrection, TheBaseThePointsAgreeWithBetterIsChosen) {
   EXPECT_FALSE(fitDepthCorrectionOnBest({}, {}).has_value());
 }
 
+// A depth the points already meet is left as it is (a fit to their noise would only add it): judged on
+// held-out points, no correction beats any; and where it is the network's, the network's as it is.
+TEST(DepthCorrection, ADepthThePointsAlreadyMeetIsLeftAsItIs) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  std::normal_distribution<double> fine(0.0, 0.15), noise(0.0, 0.05);
+  std::vector<DepthSample> exact, noisy;
+  for (int i = 0; i < 300; ++i) {
+    const double u = uni(rng), v = uni(rng);
+    const float truth = static_cast<float>(trueDepth(u, v));
+    const Eigen::Vector2f uv(static_cast<float>(u), static_cast<float>(v));
+    const float measured = static_cast<float>(truth * std::exp(noise(rng)));
+    exact.push_back({uv, truth, measured});
+    noisy.push_back({uv, static_cast<float>(truth * std::exp(fine(rng))), measured});
+  }
+  EXPECT_FALSE(fitDepthCorrectionOnBest(exact, {}).has_value()) << "the refined depth as it is";
+  const auto c = fitDepthCorrectionOnBest(noisy, exact);
+  ASSERT_TRUE(c.has_value());
+  EXPECT_EQ(c->base, CorrectionBase::Network);
+  EXPECT_EQ(c->correction.logRatio(0.3f, 0.7f), 0.0) << "the network's depth as it is";
+}
+
 }  // namespace
 }  // namespace cnnslam::depth

@@ -129,18 +129,51 @@ std::optional<DepthCorrection> fitDepthCorrection(const std::vector<DepthSample>
   return DepthCorrection(settings.grid_x, settings.grid_y, f);
 }
 
+namespace {
+// How well a correction fitted to some of the points predicts the others: two-fold (alternate samples), the
+// mean of each half's median residual under the other half's fit; infinity when a half cannot be fitted.
+// A fit judged on its own points always looks better than none; held-out points are the fair test.
+double heldOutResidual(const std::vector<DepthSample>& samples, const DepthCorrectionSettings& settings) {
+  std::vector<DepthSample> half[2];
+  for (std::size_t i = 0; i < samples.size(); ++i) half[i % 2].push_back(samples[i]);
+  const std::optional<DepthCorrection> a = fitDepthCorrection(half[0], settings);
+  const std::optional<DepthCorrection> b = fitDepthCorrection(half[1], settings);
+  if (!a || !b) return std::numeric_limits<double>::infinity();
+  return 0.5 * (a->medianAbsLogResidual(half[1]) + b->medianAbsLogResidual(half[0]));
+}
+}  // namespace
+
 std::optional<ChosenCorrection> fitDepthCorrectionOnBest(const std::vector<DepthSample>& on_refined,
                                                          const std::vector<DepthSample>& on_network,
                                                          const DepthCorrectionSettings& settings) {
-  const std::optional<DepthCorrection> refined = fitDepthCorrection(on_refined, settings);
-  const std::optional<DepthCorrection> network = fitDepthCorrection(on_network, settings);
   const double inf = std::numeric_limits<double>::infinity();
-  const double r_refined = refined ? refined->medianAbsLogResidual(on_refined) : inf;
-  const double r_network = network ? network->medianAbsLogResidual(on_network) : inf;
-  if (!refined && !network) return std::nullopt;
-  if (!refined || (network && r_network < r_refined))
-    return ChosenCorrection{*network, CorrectionBase::Network, r_refined, r_network};
-  return ChosenCorrection{*refined, CorrectionBase::Refined, r_refined, r_network};
+  const DepthCorrection none(settings.grid_x, settings.grid_y,
+                             Eigen::VectorXd::Zero((settings.grid_x + 1) * (settings.grid_y + 1)));
+  // Four candidates, each judged by points it was not fitted to: either depth corrected, or as it is.
+  struct Candidate {
+    CorrectionBase base;
+    bool fitted;
+    double residual;
+  };
+  const Candidate candidates[] = {
+      {CorrectionBase::Refined, false, on_refined.empty() ? inf : none.medianAbsLogResidual(on_refined)},
+      {CorrectionBase::Network, false, on_network.empty() ? inf : none.medianAbsLogResidual(on_network)},
+      {CorrectionBase::Refined, true, heldOutResidual(on_refined, settings)},
+      {CorrectionBase::Network, true, heldOutResidual(on_network, settings)}};
+  const Candidate* best = &candidates[0];
+  for (const Candidate& c : candidates)
+    if (c.residual < best->residual) best = &c;
+  if (!(best->residual < inf)) return std::nullopt;
+  const double r_refined = candidates[2].residual, r_network = candidates[3].residual;
+  if (!best->fitted) {
+    // The refined depth as it is: nothing to apply. The network's as it is: the identity on it.
+    if (best->base == CorrectionBase::Refined) return std::nullopt;
+    return ChosenCorrection{none, CorrectionBase::Network, r_refined, r_network};
+  }
+  const std::optional<DepthCorrection> fit =
+      fitDepthCorrection(best->base == CorrectionBase::Refined ? on_refined : on_network, settings);
+  if (!fit) return std::nullopt;
+  return ChosenCorrection{*fit, best->base, r_refined, r_network};
 }
 
 }  // namespace cnnslam::depth

@@ -61,12 +61,16 @@ enum class CorrectionBase { Refined, Network };
 struct ChosenCorrection {
   DepthCorrection correction;
   CorrectionBase base = CorrectionBase::Refined;
-  double residual_refined = 0, residual_network = 0;  // each fit's medianAbsLogResidual (infinity: no fit)
+  // Each fit's median residual on held-out points (two-fold; infinity: too few samples to fit a half).
+  double residual_refined = 0, residual_network = 0;
 };
 
-// Both fits, on the same points' depths against the refined depth and against the network's (`on_network`
-// may be empty: no network depth, as with a depth sensor); the one whose median residual is lower, or none
-// if neither has enough samples.
+// The same points' depths against the refined depth and against the network's (`on_network` may be empty:
+// no network depth, as with a depth sensor). Of four candidates, either depth corrected by a fit or as it
+// is, the one that meets points it was not fitted to best (two-fold held-out median residual), so that a
+// correction is applied only where it predicts the points better than none: a key-frame's depth is never
+// made worse than the better of its two by a fit to noise. None: the refined depth as it is (or too few
+// samples for any fit); the network's as it is: the identity on the network's depth.
 std::optional<ChosenCorrection> fitDepthCorrectionOnBest(const std::vector<DepthSample>& on_refined,
                                                          const std::vector<DepthSample>& on_network,
                                                          const DepthCorrectionSettings& settings = {});
