@@ -48,6 +48,29 @@ std::unique_ptr<Run> runOdometry(const std::vector<data::Frame>& frames, const c
   return run;
 }
 
+// The camera "jumps" back: frames [from, to) appended again after the last, 30 Hz on.
+void appendRepeat(std::vector<data::Frame>& frames, size_t from, size_t to) {
+  for (size_t k = from; k < to; ++k) {
+    data::Frame f = frames[k];
+    f.index = static_cast<int>(frames.size());
+    f.timestamp_s = frames.back().timestamp_s + 1.0 / 30;
+    frames.push_back(f);
+  }
+}
+
+// Frames n.. repeat frames 2.. (appendRepeat(frames, 2, ...)): where tracked, each is placed within 5 mm of
+// the frame it repeats. Returns how many were checked.
+int expectRepeatsWhereTheyWere(const Run& run, size_t n, size_t count) {
+  int checked = 0;
+  for (size_t k = 2; k < 2 + count; ++k) {
+    if (!run.rec.frames[n + k - 2].tracked) continue;
+    const geometry::SE3 d = run.rec.trajectory[k].T_w_c.inverse() * run.rec.trajectory[n + k - 2].T_w_c;
+    EXPECT_LT(d.translation().norm(), 0.005) << "repeat of frame " << k;
+    ++checked;
+  }
+  return checked;
+}
+
 }  // namespace
 
 TEST(Odometry, TracksAHandheldSequenceToMillimetres) {
@@ -122,12 +145,7 @@ TEST(Odometry, RecoversAgainstAnOlderKeyframe) {
   auto o = smallSequence(synth::MotionKind::Handheld, 40, 11);
   auto frames = renderSequence(o);
   const size_t n = frames.size();
-  for (size_t k = 2; k < 20; ++k) {
-    data::Frame f = frames[k];
-    f.index = static_cast<int>(frames.size());
-    f.timestamp_s = frames.back().timestamp_s + 1.0 / 30;
-    frames.push_back(f);
-  }
+  appendRepeat(frames, 2, 20);
   // The recent key-frames' re-tracking alone (the motion hypotheses find the jump against the active
   // key-frame too, relocalisation against any).
   system::OdometrySettings settings;
@@ -138,12 +156,7 @@ TEST(Odometry, RecoversAgainstAnOlderKeyframe) {
   EXPECT_GE(run->stats.recoveries, 1);
   EXPECT_LE(run->stats.lost_frames, 1);
   // After the jump the poses are right again, i.e. equal to those of the frames they repeat.
-  const auto& traj = run->rec.trajectory;
-  for (size_t k = 2; k < 20; ++k) {
-    if (!run->rec.frames[n + k - 2].tracked) continue;
-    const geometry::SE3 d = traj[k].T_w_c.inverse() * traj[n + k - 2].T_w_c;
-    EXPECT_LT(d.translation().norm(), 0.005) << "repeat of frame " << k;
-  }
+  expectRepeatsWhereTheyWere(*run, n, 18);
 }
 
 TEST(Odometry, ARecoveryFurtherThanTheCameraCanHaveMovedIsRefused) {
@@ -151,12 +164,7 @@ TEST(Odometry, ARecoveryFurtherThanTheCameraCanHaveMovedIsRefused) {
   // against the first key-frame converges, but on a place too far from the last pose to be believed.
   auto o = smallSequence(synth::MotionKind::Handheld, 40, 11);
   auto frames = renderSequence(o);
-  for (size_t k = 2; k < 20; ++k) {
-    data::Frame f = frames[k];
-    f.index = static_cast<int>(frames.size());
-    f.timestamp_s = frames.back().timestamp_s + 1.0 / 30;
-    frames.push_back(f);
-  }
+  appendRepeat(frames, 2, 20);
   system::OdometrySettings settings;
   settings.recovery_max_translation_per_frame = 1e-4;
   // The gate of re-tracking against recent key-frames alone: relocalisation (which has its own, geometric
@@ -175,12 +183,7 @@ TEST(Odometry, RelocalisesAgainstAnyKeyframeAfterAJumpBack) {
   auto o = smallSequence(synth::MotionKind::Handheld, 40, 11);
   auto frames = renderSequence(o);
   const size_t n = frames.size();
-  for (size_t k = 2; k < 20; ++k) {
-    data::Frame f = frames[k];
-    f.index = static_cast<int>(frames.size());
-    f.timestamp_s = frames.back().timestamp_s + 1.0 / 30;
-    frames.push_back(f);
-  }
+  appendRepeat(frames, 2, 20);
   system::OdometrySettings settings;
   settings.recovery_keyframes = 0;
   const auto run = runOdometry(frames, synth::synthCamera(o), settings);
@@ -189,15 +192,7 @@ TEST(Odometry, RelocalisesAgainstAnyKeyframeAfterAJumpBack) {
   EXPECT_GE(run->stats.relocalisations, 1);
   EXPECT_EQ(run->stats.reinitialisations, 0);
   EXPECT_LE(run->stats.lost_frames, 1);
-  const auto& traj = run->rec.trajectory;
-  int checked = 0;
-  for (size_t k = 2; k < 20; ++k) {
-    if (!run->rec.frames[n + k - 2].tracked) continue;
-    const geometry::SE3 d = traj[k].T_w_c.inverse() * traj[n + k - 2].T_w_c;
-    EXPECT_LT(d.translation().norm(), 0.005) << "repeat of frame " << k;
-    ++checked;
-  }
-  EXPECT_GE(checked, 15);
+  EXPECT_GE(expectRepeatsWhereTheyWere(*run, n, 18), 15);
 }
 
 // A relocalisation believed only where the features' pose and the direct alignment agree: with a tolerance
@@ -205,12 +200,7 @@ TEST(Odometry, RelocalisesAgainstAnyKeyframeAfterAJumpBack) {
 TEST(Odometry, ARelocalisationTheAlignmentDoesNotConfirmIsRefused) {
   auto o = smallSequence(synth::MotionKind::Handheld, 40, 11);
   auto frames = renderSequence(o);
-  for (size_t k = 2; k < 40; ++k) {
-    data::Frame f = frames[k];
-    f.index = static_cast<int>(frames.size());
-    f.timestamp_s = frames.back().timestamp_s + 1.0 / 30;
-    frames.push_back(f);
-  }
+  appendRepeat(frames, 2, 40);
   system::OdometrySettings settings;
   settings.recovery_keyframes = 0;
   settings.recovery.relocalise_max_translation = 0;

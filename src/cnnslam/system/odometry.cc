@@ -267,7 +267,7 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
   // it would give a residual of nothing but interpolation, which says nothing of the residuals to come.
   const bool duplicate =
       previous_image_.size() == image_proc_.size() &&
-      cv::norm(image_proc_, previous_image_, cv::NORM_L1) / static_cast<double>(image_proc_.total()) <
+      cv::norm(image_proc_, previous_image_, cv::NORM_INF) <=
           settings_.recovery.duplicate_max_difference * settings_.tracker.image_noise_sigma;
   image_proc_.copyTo(previous_image_);
   if (duplicate && frames_since_tracked_ == 0) {

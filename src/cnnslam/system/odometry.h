@@ -84,17 +84,18 @@ struct RecoverySettings {
   bool motion_hypotheses = true;
   double hypothesis_rotation_deg = 3.0;
   int hypotheses_tracked = 2;
-  // A frame whose image differs from the previous one by less than this share of the image noise (mean
-  // absolute difference, grey levels over TrackerSettings::image_noise_sigma) is the same capture again:
-  // zero motion. Two real captures differ by at least their noise (2 sigma / sqrt(pi) for Gaussian noise).
-  double duplicate_max_difference = 0.1;
+  // A frame none of whose pixels differs from the previous frame's by more than this share of the image
+  // noise (TrackerSettings::image_noise_sigma) is the same capture again: zero motion. Any motion moves an
+  // edge by more than the noise somewhere (a mean difference would not see it in a texture-poor view), and
+  // two real captures of a still scene differ by more than their noise at some of their many pixels.
+  double duplicate_max_difference = 1.0;
   // Relocalisation: each key-frame's ORB features at the processing resolution, with their depth, in a
   // database of every key-frame; a lost frame is matched against all of them (loop/loop_detector.h: the
   // essential matrix's inliers, the translation's length from the key-frame's depth), then aligned
   // directly from that pose, and believed only when the two agree (translation relative to the key-frame's
   // mean depth, rotation).
   bool relocalisation = true;
-  loop::LoopDetectorSettings features{500, 200, 0.8f, 30, 25, 1.5f, 1000, 3, 2};
+  loop::LoopDetectorSettings features{.features = 500, .search_features = 200};
   double relocalise_max_translation = 0.15;
   double relocalise_max_rotation_deg = 5.0;
   // Lost for this long (or this many frames, whichever comes first: timestamps may not advance): a new
