@@ -2,6 +2,7 @@
 # bench_robustness: how the monocular system holds on data it was not tuned on (issue 15), as one table.
 #   bash bench/robustness/bench_robustness.sh [BUILD_DIR]        (default build/)
 #   MODES="default" ONLY="stride" bash bench/robustness/bench_robustness.sh   (a subset: modes, rows matching)
+#   REAL_FLAGS="--model models/pydnet-matterport.yaml" bash ...   (more `run` options for the real variants)
 # Variants of the 7-Scenes frames in ../shared (bench/robustness/make_variant, renumbered from 0): strides 1-3;
 # 200-frame excerpts from offsets 0-400; the first frame duplicated; 10% of frames dropped (seed 1); reversed;
 # gain x1.5 from mid-sequence. With PyDNet. Then rendered sequences (320x240, 200 frames, simulated network):
@@ -51,9 +52,9 @@ print("\t".join(str(v) for v in [mode, kind, label, frames, f"{tracked:.1f}", lo
 PY
 }
 
-run_one() {  # mode, label, kind, dataset, depth source
-  local mode=$1 label=$2 kind=$3 data=$4 source=$5 flags=""
-  [ "$mode" = sequential ] && flags="--sequential"
+run_one() {  # mode, label, kind, dataset, depth source, more run options
+  local mode=$1 label=$2 kind=$3 data=$4 source=$5 flags=${6:-}
+  [ "$mode" = sequential ] && flags="$flags --sequential"
   rm -rf "$work/out"
   "$cli" run --no-progress --depth-source "$source" --anchor-to-gt --dataset "$data" --out "$work/out" $flags \
     > "$work/log" 2>&1 || echo "($label, $mode: exit $?; $(tail -1 "$work/log"))" >&2
@@ -83,7 +84,7 @@ if [ -d "$seq" ] && [ -f "$shared/models/pydnet-matterport/pydnet_matterport_640
     wanted "$label" || continue
     rm -rf "$work/var"
     "$maker" "$seq" "$work/var" $args > /dev/null
-    for mode in $modes; do run_one "$mode" "$label" real "$work/var" cnn; done
+    for mode in $modes; do run_one "$mode" "$label" real "$work/var" cnn "${REAL_FLAGS:-}"; done
   done
 else
   echo "== 7-Scenes / PyDNet not found under $shared: real variants skipped" >&2

@@ -123,5 +123,31 @@ TEST(PyDNet, PredictsPlausibleRelativeDepthOn7Scenes) {
   }
 }
 
+// The same weights on a 320x256 input (models/pydnet-matterport-320x256.yaml, for speed): the same 640x448
+// output, about as good at each frame's best scale, and near the 640x448 input's prediction.
+TEST(PyDNet, TheSmallerInputCardGivesNearlyTheSameDepth) {
+  CNNSLAM_REQUIRE_SHARED(weights, "models/pydnet-matterport/pydnet_matterport_640x448.onnx");
+  CNNSLAM_REQUIRE_SHARED(data, "data/7scenes-redkitchen-a");
+  OnnxDepthPredictor full(loadModelCard(testing::cardPath("pydnet-matterport.yaml")), {2});
+  OnnxDepthPredictor small(loadModelCard(testing::cardPath("pydnet-matterport-320x256.yaml")), {2});
+  const auto dataset = io::openDataset(data);
+  eval::DepthMetricsOptions best;
+  best.median_scale = true;
+  for (size_t i : {100u, 300u, 500u}) {
+    const data::Frame f = dataset->frame(i);
+    const DepthPrediction a = full.predict(f.image_bgr, dataset->camera());
+    const DepthPrediction b = small.predict(f.image_bgr, dataset->camera());
+    ASSERT_EQ(b.raw.size(), cv::Size(640, 448));
+    ASSERT_EQ(b.depth_m.size(), f.image_bgr.size());
+    const double share_a = eval::computeDepthMetrics(a.depth_m, f.depth_m, best).correctShare();
+    const eval::DepthMetrics mb = eval::computeDepthMetrics(b.depth_m, f.depth_m, best);
+    EXPECT_GT(mb.correctShare(), share_a - 0.08) << "frame " << i;
+    EXPECT_GT(mb.scale, 0.5) << "the card's nominal scale";
+    EXPECT_LT(mb.scale, 2.0);
+    // The two predictions agree within 10% (at the best scale between them) at most pixels.
+    EXPECT_GT(eval::computeDepthMetrics(b.depth_m, a.depth_m, best).correctShare(), 0.5) << "frame " << i;
+  }
+}
+
 }  // namespace
 }  // namespace cnnslam::cnn

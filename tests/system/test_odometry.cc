@@ -212,7 +212,7 @@ TEST(Odometry, ARelocalisationTheAlignmentDoesNotConfirmIsRefused) {
 }
 
 // Repeated captures (a duplicated first frame, as some recordings have, and a frozen stream mid-way) are
-// zero motion: no residual of an image against itself becomes the reference that later frames fail.
+// zero motion, and no residual of an image against itself becomes the reference that later frames fail.
 TEST(Odometry, RepeatedFramesAreZeroMotionAndLockNothingOut) {
   const auto o = smallSequence(synth::MotionKind::Handheld, 90, 11);
   const auto rendered = renderSequence(o);
@@ -228,8 +228,11 @@ TEST(Odometry, RepeatedFramesAreZeroMotionAndLockNothingOut) {
   const auto run = runOdometry(frames, synth::synthCamera(o));
   EXPECT_EQ(run->stats.duplicate_frames, 4);
   EXPECT_EQ(run->stats.lost_frames, 0);
+  EXPECT_EQ(run->stats.relocalisations + run->stats.reinitialisations + run->stats.hypothesis_recoveries, 0)
+      << "tracked throughout, not found again";
   EXPECT_TRUE(run->rec.frames[1].duplicate);
-  EXPECT_EQ(run->rec.trajectory[1].T_w_c.matrix(), run->rec.trajectory[0].T_w_c.matrix());
+  for (int i : {1, 47, 48, 49})
+    EXPECT_LT((run->rec.trajectory[i].T_w_c.inverse() * run->rec.trajectory[i - 1].T_w_c).log().norm(), 1e-4) << i;
   EXPECT_LT(ateSe3(frames, run->rec.trajectory), 0.005);
 }
 

@@ -26,7 +26,7 @@ struct FrameReport {
   std::array<int, 6> iterations{};
   std::string failure;       // why tracking failed, when it did
   // How the pose was found when the constant-velocity guess failed (at most one is set).
-  bool duplicate = false;     // the image is the previous one again (a repeated frame): zero motion
+  bool duplicate = false;     // the image is the previous one again (a repeated frame)
   bool relocalised = false;   // found again among all key-frames (features, then direct alignment)
   bool reinitialised = false; // lost too long: a new key-frame started here at the best pose estimate
 };

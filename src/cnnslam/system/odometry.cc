@@ -263,22 +263,16 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
     return finish(report);
   }
 
-  // The same capture again (a camera or a recording that repeats frames): zero motion. Tracked as such,
-  // it would give a residual of nothing but interpolation, which says nothing of the residuals to come.
+  // The same capture again (a camera or a recording that repeats frames): tracked, it gives the last pose
+  // again (zero motion), but its residual is no sample of the residuals to come: a repeat of the key-frame's
+  // own image has none at all, and the relative test against it would refuse every real frame after it.
   const bool duplicate =
       previous_image_.size() == image_proc_.size() &&
       cv::norm(image_proc_, previous_image_, cv::NORM_INF) <=
           settings_.recovery.duplicate_max_difference * settings_.tracker.image_noise_sigma;
   image_proc_.copyTo(previous_image_);
-  if (duplicate && frames_since_tracked_ == 0) {
-    report.T_w_c = T_w_last_;
-    report.tracked = true;
-    report.duplicate = true;
-    report.keyframe_id = active_->id;
-    ++stats_.duplicate_frames;
-    last_tracked_timestamp_s_ = frame.timestamp_s;
-    return finish(report);
-  }
+  report.duplicate = duplicate;
+  stats_.duplicate_frames += duplicate;
 
   bool keyframe_changed = false;
   if (pending_) {
@@ -405,7 +399,8 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
   // the tracker's: right after a key-frame residuals are tiny whatever the depth quality.
   const float rms_floor = 2.0f * settings_.tracker.image_noise_sigma;
   const float typical_before = std::max(typical_rms_, rms_floor);
-  typical_rms_ = typical_rms_ == 0 ? result.residual_rms : 0.95f * typical_rms_ + 0.05f * result.residual_rms;
+  if (!duplicate)
+    typical_rms_ = typical_rms_ == 0 ? result.residual_rms : 0.95f * typical_rms_ + 0.05f * result.residual_rms;
   // Refinement first: this frame's pyramid is current_ until a key-frame is made of it. Not from a frame
   // whose residual has grown (its pose is suspect): its stereo would go into this key-frame and, by eq. 7-9,
   // into the next.

@@ -85,9 +85,10 @@ struct RecoverySettings {
   double hypothesis_rotation_deg = 3.0;
   int hypotheses_tracked = 2;
   // A frame none of whose pixels differs from the previous frame's by more than this share of the image
-  // noise (TrackerSettings::image_noise_sigma) is the same capture again: zero motion. Any motion moves an
-  // edge by more than the noise somewhere (a mean difference would not see it in a texture-poor view), and
-  // two real captures of a still scene differ by more than their noise at some of their many pixels.
+  // noise (TrackerSettings::image_noise_sigma) is the same capture again: its residual is not taken as a
+  // sample of the typical one. Any motion moves an edge by more than the noise somewhere (a mean difference
+  // would not see it in a texture-poor view), and two real captures of a still scene differ by more than
+  // their noise at some of their many pixels.
   double duplicate_max_difference = 1.0;
   // Relocalisation: each key-frame's ORB features at the processing resolution, with their depth, in a
   // database of every key-frame; a lost frame is matched against all of them (loop/loop_detector.h: the
@@ -131,7 +132,7 @@ struct OdometrySettings {
 
 struct OdometryStats {
   int frames = 0, keyframes = 0, lost_frames = 0, recoveries = 0;
-  int duplicate_frames = 0;        // the previous image again: zero motion
+  int duplicate_frames = 0;        // the previous image again
   int hypothesis_recoveries = 0;   // tracked from another motion hypothesis than the velocity's
   int relocalisations = 0, reinitialisations = 0;
   int keyframe_depth_failures = 0;
