@@ -72,7 +72,7 @@ void registerDemo(CLI::App& root) {
     run.anchor_to_gt = true;  // so the ATE without alignment is meaningful too
     run.no_progress = !::isatty(STDERR_FILENO);
     std::printf("cnnslam demo: monocular SLAM on it with %s\n",
-                run.depth_source == "cnn" ? "the depth network (models/pydnet-matterport.yaml)"
+                run.depth_source == "cnn" ? ("the depth network (" + run.model + ")").c_str()
                                           : "the simulated depth network (no network weights found)");
     std::fflush(stdout);
     const RunOutcome outcome = runPipeline(run);

@@ -14,7 +14,9 @@ struct RunArgs {
   // the dataset's exact depth: rendered sequences), or "auto": "cnn" when the network's weights are found,
   // else "sensor" where the dataset has depth.
   std::string dataset, video, calib, out, depth_source = "auto";
-  std::string model = "models/pydnet-matterport.yaml";  // depth network card for "cnn"
+  // Depth network card for "cnn": PyDNet on a 320x256 input, twice the frame rate of its 640x448 input on
+  // 2 cores and as accurate on the robustness table (docs/robustness.md).
+  std::string model = "models/pydnet-matterport-320x256.yaml";
   int threads = 2;                                       // CPU threads of the network
   // Ablations of the monocular key-frame depth (paper Sec. 3.3-3.4).
   bool no_refine = false;       // no frame-wise stereo refinement (eq. 10-11)

@@ -363,7 +363,7 @@ TEST(CliRun, CnnDepthRunsMonocularOnAShortSequence) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto run = nlohmann::json::parse(std::ifstream(dir / "out" / "run.json"));
   EXPECT_EQ(run["depth_source"], "cnn");
-  EXPECT_EQ(run["depth_network"]["name"], "pydnet-matterport");
+  EXPECT_EQ(run["depth_network"]["name"], "pydnet-matterport-320x256") << "the default card";
   EXPECT_EQ(run["counts"]["frames"], 20);
   EXPECT_GE(run["counts"]["keyframes"].get<int>(), 1);
   // Every key-frame's final depth and uncertainty, as 16-bit PNGs at the processing resolution.
