@@ -63,16 +63,16 @@ void registerDemo(CLI::App& root) {
     RunArgs run;
     run.dataset = sequence.string();
     run.out = (root_dir / "run").string();
-    run.depth_source = "simulated";
+    run.config.depth_source = "simulated";
     try {
-      cnn::loadModelCard(cnn::resolveModelCardPath(run.model));
-      run.depth_source = "cnn";
+      cnn::loadModelCard(cnn::resolveModelCardPath(run.config.model));
+      run.config.depth_source = "cnn";
     } catch (const Error&) {
     }
     run.anchor_to_gt = true;  // so the ATE without alignment is meaningful too
     run.no_progress = !::isatty(STDERR_FILENO);
     std::printf("cnnslam demo: monocular SLAM on it with %s\n",
-                run.depth_source == "cnn" ? ("the depth network (" + run.model + ")").c_str()
+                run.config.depth_source == "cnn" ? ("the depth network (" + run.config.model + ")").c_str()
                                           : "the simulated depth network (no network weights found)");
     std::fflush(stdout);
     const RunOutcome outcome = runPipeline(run);

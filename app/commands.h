@@ -13,5 +13,6 @@ void registerDemo(CLI::App& root);     // cmd_demo.cc: synth + the pipeline on i
 void registerRun(CLI::App& root);      // cmd_run.cc: the pipeline on a dataset, video or camera
 void registerPredict(CLI::App& root);  // cmd_predict.cc: the depth / segmentation networks on images
 void registerView(CLI::App& root);     // cmd_view.cc: a headless picture of a model file
+void registerConfig(CLI::App& root);   // cmd_config.cc: the configuration as YAML
 
 }  // namespace cnnslam::app

@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   cnnslam::app::registerDemo(app);
   cnnslam::app::registerPredict(app);
   cnnslam::app::registerView(app);
+  cnnslam::app::registerConfig(app);
 
   try {
     app.parse(argc, argv);

@@ -11,8 +11,10 @@ PACKAGES=(
   libeigen3-dev libopencv-dev libyaml-cpp-dev nlohmann-json3-dev libspdlog-dev libcli11-dev libtbb-dev
   libceres-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  # test fixtures only (an independent numpy ATE); never a runtime dependency
-  python3-numpy
+  # the Python module (build/python) and its test
+  pybind11-dev python3-dev
+  # test fixtures only (an independent numpy ATE; images for the Python API's test); never a runtime dependency
+  python3-numpy python3-opencv
 )
 
 if [[ "${SKIP_APT:-0}" != 1 ]]; then

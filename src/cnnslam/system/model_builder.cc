@@ -1,4 +1,4 @@
-#include "model_outputs.h"
+#include "cnnslam/system/model_builder.h"
 
 #include <spdlog/spdlog.h>
 
@@ -11,13 +11,13 @@
 #include "cnnslam/map/model_ply.h"
 #include "cnnslam/util/error.h"
 
-namespace cnnslam::app {
+namespace cnnslam::system {
 namespace fs = std::filesystem;
 
-ModelOutputs::ModelOutputs(camera::PinholeCamera processing_camera, cnn::Segmenter* segmenter)
+ModelBuilder::ModelBuilder(camera::PinholeCamera processing_camera, cnn::Segmenter* segmenter)
     : camera_(std::move(processing_camera)), segmenter_(segmenter) {}
 
-void ModelOutputs::onKeyframe(const publish::KeyframeReport& r) {
+void ModelBuilder::onKeyframe(const publish::KeyframeReport& r) {
   if (!r.final || r.depth_m.empty() || r.image_bgr.empty()) return;
   std::vector<cv::Mat> probabilities;
   if (segmenter_) {
@@ -38,7 +38,7 @@ void ModelOutputs::onKeyframe(const publish::KeyframeReport& r) {
     depths_[r.id] = {r.depth_m, r.network_depth_m};
 }
 
-void ModelOutputs::setKeyframePoses(const std::map<int, geometry::Sim3>& S_w_kf) {
+void ModelBuilder::setKeyframePoses(const std::map<int, geometry::Sim3>& S_w_kf) {
   for (const auto& [id, S] : S_w_kf) {
     if (!model_.setKeyframePose(id, S)) continue;
     // The evaluation projects world points into the key-frame: its rigid pose (depths in world units).
@@ -46,7 +46,7 @@ void ModelOutputs::setKeyframePoses(const std::map<int, geometry::Sim3>& S_w_kf)
   }
 }
 
-void ModelOutputs::applyDepthCorrections(const std::map<int, depth::ChosenCorrection>& corrections) {
+void ModelBuilder::applyDepthCorrections(const std::map<int, depth::ChosenCorrection>& corrections) {
   for (const auto& [id, chosen] : corrections) {
     const depth::DepthCorrection& c = chosen.correction;
     const std::pair<cv::Mat, cv::Mat>* maps = nullptr;  // (refined, network) for a correction on the network's
@@ -70,20 +70,16 @@ void ModelOutputs::applyDepthCorrections(const std::map<int, depth::ChosenCorrec
   }
 }
 
-nlohmann::json ModelOutputs::write(const fs::path& dir) {
+nlohmann::json ModelBuilder::fuse() {
   map::ModelStats stats;
   points_ = model_.fuse(&stats);
-  map::writeModelPly(dir / "map.ply", points_, map::PlyColour::Image);
   const bool semantic = segmenter_ && model_.numClasses() > 0;
-  if (semantic) map::writeModelPly(dir / "map_semantic.ply", points_, map::PlyColour::Class, segmenter_->paletteBgr());
   nlohmann::json j = {{"points", stats.points},
                       {"keyframes", stats.keyframes},
                       {"multi_view_points", stats.multi_view_points},
                       {"element_size", stats.voxel_size},
                       {"files", semantic ? std::vector<std::string>{"map.ply", "map_semantic.ply"}
                                          : std::vector<std::string>{"map.ply"}}};
-  std::printf("  global model: %zu points from %d key-frames (%zu seen by several)", stats.points, stats.keyframes,
-              stats.multi_view_points);
   if (semantic) {
     const double share =
         stats.multi_view_points ? static_cast<double>(stats.consistent_labels) / stats.multi_view_points : 0.0;
@@ -97,13 +93,18 @@ nlohmann::json ModelOutputs::write(const fs::path& dir) {
     for (std::size_t k = 0; k < counts.size(); ++k)
       if (counts[k]) per_class[segmenter_->classNames()[k]] = counts[k];
     j["semantic"]["points_per_class"] = per_class;
-    std::printf("; %.1f%% of multi-view points keep one label across key-frames", 100 * share);
   }
-  std::printf("\n");
   return j;
 }
 
-nlohmann::json ModelOutputs::evaluate(const std::map<int, cv::Mat>& gt_depth_by_frame, double map_to_metric) const {
+std::vector<std::string> ModelBuilder::write(const fs::path& dir) const {
+  map::writeModelPly(dir / "map.ply", points_, map::PlyColour::Image);
+  if (!(segmenter_ && model_.numClasses() > 0)) return {"map.ply"};
+  map::writeModelPly(dir / "map_semantic.ply", points_, map::PlyColour::Class, segmenter_->paletteBgr());
+  return {"map.ply", "map_semantic.ply"};
+}
+
+nlohmann::json ModelBuilder::evaluate(const std::map<int, cv::Mat>& gt_depth_by_frame, double map_to_metric) const {
   if (gt_depth_by_frame.empty() || points_.empty()) return {};
   std::size_t compared = 0, correct = 0, correct_median = 0;
   std::vector<float> z_est, z_gt;
@@ -150,4 +151,4 @@ nlohmann::json ModelOutputs::evaluate(const std::map<int, cv::Mat>& gt_depth_by_
           {"map_to_metric_scale", map_to_metric}};
 }
 
-}  // namespace cnnslam::app
+}  // namespace cnnslam::system

@@ -1,8 +1,8 @@
 #pragma once
-// Key-frame depth outputs of a run: each key-frame's final (refined) depth and its uncertainty written to
-// DIR/keyframes/ as 16-bit PNGs plus a colour PNG, and, where the input has depth ground truth, the depth
-// accuracy of the key-frames as the paper's Fig. 3 / Table 1 count it: the network's own depth vs the
-// final one, side by side.
+// The key-frames' depth maps of a run: each key-frame's final (refined) depth and its uncertainty, kept in
+// memory and/or written to DIR as 16-bit PNGs plus a colour PNG, and, where the input has depth ground truth,
+// the depth accuracy of the key-frames as the paper's Fig. 3 / Table 1 count it: the network's own depth vs
+// the final one, side by side.
 #include <filesystem>
 #include <map>
 #include <set>
@@ -12,15 +12,15 @@
 #include "cnnslam/depth/depth_correction.h"
 #include "cnnslam/publish/output_sink.h"
 
-namespace cnnslam::app {
+namespace cnnslam::system {
 
-class KeyframeOutputs : public publish::OutputSink {
+class KeyframeMaps : public publish::OutputSink {
  public:
   // Depth PNGs hold depth x depth_factor (the TUM convention, 5000 per map unit; metres when the map is
   // metric) and the standard deviation x depth_factor.
-  // keep_for_evaluation: keep every key-frame's maps in memory for evaluate() (else only files are written,
-  // so a long live run does not grow).
-  explicit KeyframeOutputs(std::filesystem::path dir, double depth_factor = 5000.0, bool keep_for_evaluation = true);
+  // keep_in_memory: keep every key-frame's maps for evaluate() and maps() (else only files are written, so a
+  // long live run does not grow). An empty `dir`: no files.
+  explicit KeyframeMaps(std::filesystem::path dir, double depth_factor = 5000.0, bool keep_in_memory = true);
   void onKeyframe(const publish::KeyframeReport& report) override;
 
 
@@ -39,11 +39,14 @@ class KeyframeOutputs : public publish::OutputSink {
   nlohmann::json evaluate(const std::map<int, cv::Mat>& gt_depth_by_frame, double map_to_metric,
                           std::string* table = nullptr) const;
 
- private:
   struct Maps {
     int frame_index = 0;
     cv::Mat network_depth, refined_depth, final_depth;
   };
+  // The kept maps by key-frame id (empty unless keep_in_memory).
+  const std::map<int, Maps>& maps() const { return maps_; }
+
+ private:
   std::filesystem::path dir_;
   double depth_factor_;
   bool keep_;
@@ -53,4 +56,4 @@ class KeyframeOutputs : public publish::OutputSink {
   std::set<int> written_;  // key-frames whose depth PNG is written
 };
 
-}  // namespace cnnslam::app
+}  // namespace cnnslam::system

@@ -1,6 +1,6 @@
-// KeyframeOutputs' depth correction on the base each correction names, with the maps kept in memory and
+// KeyframeMaps' depth correction on the base each correction names, with the maps kept in memory and
 // read back from their PNGs (a run without ground truth keeps none).
-#include "keyframe_outputs.h"
+#include "cnnslam/system/keyframe_maps.h"
 
 #include <gtest/gtest.h>
 
@@ -9,7 +9,7 @@
 #include "cnnslam/io/image_io.h"
 #include "test_support.h"
 
-namespace cnnslam::app {
+namespace cnnslam::system {
 namespace {
 
 publish::KeyframeReport report(int id) {
@@ -28,10 +28,10 @@ depth::ChosenCorrection uniform(double factor, depth::CorrectionBase base) {
   return {depth::DepthCorrection(gx, gy, Eigen::VectorXd::Constant((gx + 1) * (gy + 1), std::log(factor))), base, 0, 0};
 }
 
-TEST(KeyframeOutputs, CorrectsTheDepthEachCorrectionNamesKeptOrReadBack) {
+TEST(KeyframeMaps, CorrectsTheDepthEachCorrectionNamesKeptOrReadBack) {
   for (const bool keep : {true, false}) {
     test::TempDir dir;
-    KeyframeOutputs outputs(dir / "keyframes", 5000.0, keep);
+    KeyframeMaps outputs(dir / "keyframes", 5000.0, keep);
     outputs.onKeyframe(report(1));
     outputs.onKeyframe(report(2));
     outputs.applyDepthCorrections({{1, uniform(1.5, depth::CorrectionBase::Network)},
@@ -46,9 +46,9 @@ TEST(KeyframeOutputs, CorrectsTheDepthEachCorrectionNamesKeptOrReadBack) {
   }
 }
 
-TEST(KeyframeOutputs, ANetworkCorrectionWithoutNetworkDepthLeavesTheKeyframeAsRefined) {
+TEST(KeyframeMaps, ANetworkCorrectionWithoutNetworkDepthLeavesTheKeyframeAsRefined) {
   test::TempDir dir;
-  KeyframeOutputs outputs(dir / "keyframes", 5000.0, false);
+  KeyframeMaps outputs(dir / "keyframes", 5000.0, false);
   publish::KeyframeReport r = report(4);
   r.network_depth_m.release();  // a depth sensor's key-frame, say
   outputs.onKeyframe(r);
@@ -57,4 +57,4 @@ TEST(KeyframeOutputs, ANetworkCorrectionWithoutNetworkDepthLeavesTheKeyframeAsRe
 }
 
 }  // namespace
-}  // namespace cnnslam::app
+}  // namespace cnnslam::system

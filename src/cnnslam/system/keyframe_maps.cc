@@ -1,4 +1,4 @@
-#include "keyframe_outputs.h"
+#include "cnnslam/system/keyframe_maps.h"
 
 #include <spdlog/spdlog.h>
 
@@ -10,10 +10,10 @@
 #include "cnnslam/io/image_io.h"
 #include "cnnslam/util/atomic_file.h"
 
-namespace cnnslam::app {
+namespace cnnslam::system {
 namespace fs = std::filesystem;
 
-KeyframeOutputs::KeyframeOutputs(fs::path dir, double depth_factor, bool keep_for_evaluation)
+KeyframeMaps::KeyframeMaps(fs::path dir, double depth_factor, bool keep_for_evaluation)
     : dir_(std::move(dir)), depth_factor_(depth_factor), keep_(keep_for_evaluation) {}
 
 namespace {
@@ -48,7 +48,7 @@ cv::Mat colourDepth(const cv::Mat& depth) {
 }
 }  // namespace
 
-void KeyframeOutputs::onKeyframe(const publish::KeyframeReport& r) {
+void KeyframeMaps::onKeyframe(const publish::KeyframeReport& r) {
   if (!r.final || r.depth_m.empty()) return;
   if (keep_) {
     Maps& m = maps_[r.id];
@@ -56,6 +56,7 @@ void KeyframeOutputs::onKeyframe(const publish::KeyframeReport& r) {
     m.final_depth = m.refined_depth = r.depth_m;
     m.network_depth = r.network_depth_m;
   }
+  if (dir_.empty()) return;
   std::error_code ec;
   fs::create_directories(dir_, ec);
   util::requireDirectory(dir_, "key-frame folder");
@@ -80,12 +81,13 @@ void KeyframeOutputs::onKeyframe(const publish::KeyframeReport& r) {
   if (!r.network_depth_m.empty()) io::writeDepthPng(base.string() + "_network.png", r.network_depth_m, depth_factor_);
 }
 
-void KeyframeOutputs::applyDepthCorrections(const std::map<int, depth::ChosenCorrection>& corrections) {
+void KeyframeMaps::applyDepthCorrections(const std::map<int, depth::ChosenCorrection>& corrections) {
   for (const auto& [id, chosen] : corrections) {
-    if (!written_.count(id)) continue;
-    const fs::path base = keyframeBase(dir_, id);
-    // The maps kept for the evaluation, else the written file (16 bits: 0.2 mm at 5000 per unit).
+    const bool written = written_.count(id) > 0;
     const auto it = maps_.find(id);
+    if (!written && it == maps_.end()) continue;
+    const fs::path base = written ? keyframeBase(dir_, id) : fs::path();
+    // The maps kept for the evaluation, else the written file (16 bits: 0.2 mm at 5000 per unit).
     const bool on_network = chosen.base == depth::CorrectionBase::Network;
     cv::Mat dense;
     if (it != maps_.end()) {
@@ -97,6 +99,7 @@ void KeyframeOutputs::applyDepthCorrections(const std::map<int, depth::ChosenCor
     if (dense.empty()) continue;  // a correction on the network's depth for a key-frame without one
     const cv::Mat corrected = chosen.correction.apply(dense);
     if (it != maps_.end()) it->second.final_depth = corrected;
+    if (!written) continue;
     // The refined depth first (its file as written, copied: no second encoding), so that a failure between
     // the two leaves both.
     const fs::path refined_png = base.string() + "_refined.png", tmp = base.string() + "_refined.png.tmp";
@@ -107,7 +110,7 @@ void KeyframeOutputs::applyDepthCorrections(const std::map<int, depth::ChosenCor
   }
 }
 
-nlohmann::json KeyframeOutputs::evaluate(const std::map<int, cv::Mat>& gt_depth_by_frame, double map_to_metric,
+nlohmann::json KeyframeMaps::evaluate(const std::map<int, cv::Mat>& gt_depth_by_frame, double map_to_metric,
                                          std::string* table) const {
   if (gt_depth_by_frame.empty() || maps_.empty()) return {};
   eval::DepthMetricsAccumulator acc[3][2];  // [network, refined, final][run scale, per-key-frame median scale]
@@ -146,4 +149,4 @@ nlohmann::json KeyframeOutputs::evaluate(const std::map<int, cv::Mat>& gt_depth_
   return j;
 }
 
-}  // namespace cnnslam::app
+}  // namespace cnnslam::system

@@ -1,7 +1,8 @@
 #pragma once
 // The global model of a run (paper Sec. 3.5): every key-frame's final depth fused into one model
 // (map/global_model.h), with semantic labels when a segmentation network is given; written as map.ply and
-// map_semantic.ply, and evaluated against the dataset's depth where it has some.
+// map_semantic.ply, and evaluated against the dataset's depth where it has some. A sink: it takes the
+// key-frames' final reports, then the pose graph's poses and depth corrections.
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -14,12 +15,12 @@
 #include "cnnslam/map/global_model.h"
 #include "cnnslam/publish/output_sink.h"
 
-namespace cnnslam::app {
+namespace cnnslam::system {
 
-class ModelOutputs : public publish::OutputSink {
+class ModelBuilder : public publish::OutputSink {
  public:
   // `segmenter` may be null (no semantics).
-  ModelOutputs(camera::PinholeCamera processing_camera, cnn::Segmenter* segmenter);
+  ModelBuilder(camera::PinholeCamera processing_camera, cnn::Segmenter* segmenter);
   void onKeyframe(const publish::KeyframeReport& report) override;
   // Re-places key-frames after the pose graph (before write()); unknown ids are ignored.
   void setKeyframePoses(const std::map<int, geometry::Sim3>& S_w_kf);
@@ -27,9 +28,11 @@ class ModelOutputs : public publish::OutputSink {
   // re-scaled along their rays to the corrected refined or network depth, as each correction says.
   void applyDepthCorrections(const std::map<int, depth::ChosenCorrection>& corrections);
 
-  // Fuses the model and writes DIR/map.ply (and DIR/map_semantic.ply with semantics). Returns the summary
-  // for run.json; prints one line.
-  nlohmann::json write(const std::filesystem::path& dir);
+  // Fuses the model (after the poses and corrections). Returns its summary for run.json.
+  nlohmann::json fuse();
+  const std::vector<map::ModelPoint>& points() const { return points_; }
+  // Writes DIR/map.ply (and DIR/map_semantic.ply with semantics), after fuse(); returns the files' names.
+  std::vector<std::string> write(const std::filesystem::path& dir) const;
   // Share of model points within 10% of the dataset's depth when projected into each key-frame (nearest
   // point per pixel; `gt_depth_by_frame`: frame index -> depth at the processing camera), the map brought to
   // metres by `map_to_metric` and by each key-frame's median ratio. Empty when there is nothing to compare.
@@ -47,4 +50,4 @@ class ModelOutputs : public publish::OutputSink {
   double segment_ms_ = 0;
 };
 
-}  // namespace cnnslam::app
+}  // namespace cnnslam::system

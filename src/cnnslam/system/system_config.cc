@@ -1,0 +1,229 @@
+#include "cnnslam/system/system_config.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <utility>
+#include <variant>
+#include <vector>
+
+#include "cnnslam/util/error.h"
+
+namespace cnnslam::system {
+namespace fs = std::filesystem;
+
+namespace {
+using Field = std::variant<std::string*, int*, double*, bool*>;
+
+// Every setting by its dotted key, in the dump's order. One list, so that the dump, the reader and the
+// run.json echo cannot disagree.
+std::vector<std::pair<std::string, Field>> fields(SystemConfig& c) {
+  return {
+      {"depth_source", &c.depth_source},
+      {"model", &c.model},
+      {"semantic_model", &c.semantic_model},
+      {"network_threads", &c.network_threads},
+      {"sequential", &c.sequential},
+      {"processing.width", &c.width},
+      {"processing.height", &c.height},
+      {"processing.levels", &c.levels},
+      {"depth.refine", &c.refine},
+      {"depth.propagation", &c.propagation},
+      {"depth.consistency_uncertainty", &c.consistency_uncertainty},
+      {"graph.enabled", &c.graph},
+      {"graph.loops", &c.loops},
+      {"graph.bundle", &c.bundle},
+      {"graph.depth_correction", &c.depth_correction},
+      {"keyframes.max_relative_translation", &c.keyframes.max_relative_translation},
+      {"keyframes.max_rotation_deg", &c.keyframes.max_rotation_deg},
+      {"keyframes.min_overlap", &c.keyframes.min_overlap},
+      {"keyframes.max_residual_growth", &c.keyframes.max_residual_growth},
+  };
+}
+
+std::string typeName(const Field& f) {
+  return std::visit(
+      [](auto* p) -> std::string {
+        using T = std::remove_pointer_t<decltype(p)>;
+        if constexpr (std::is_same_v<T, std::string>) return "a string";
+        else if constexpr (std::is_same_v<T, int>) return "an integer";
+        else if constexpr (std::is_same_v<T, double>) return "a number";
+        else return "true or false";
+      },
+      f);
+}
+
+// Flattens a YAML map into dotted keys; a key that is neither a group nor a setting is reported by the caller.
+void flatten(const YAML::Node& node, const std::string& prefix, std::vector<std::pair<std::string, YAML::Node>>& out,
+             const std::string& source) {
+  for (const auto& kv : node) {
+    const std::string key = prefix + kv.first.as<std::string>();
+    if (kv.second.IsMap()) flatten(kv.second, key + ".", out, source);
+    else out.emplace_back(key, kv.second);
+  }
+}
+
+void setFromYaml(const std::string& key, const Field& field, const YAML::Node& v, const std::string& source) {
+  const auto bad = [&] {
+    return Error(source + ": key '" + key + "' must be " + typeName(field) + ", got '" +
+                 (v.IsScalar() ? v.Scalar() : std::string("a list")) + "'");
+  };
+  if (!v.IsScalar()) throw bad();
+  try {
+    std::visit(
+        [&](auto* p) {
+          using T = std::remove_pointer_t<decltype(p)>;
+          const T value = v.as<T>();
+          if constexpr (std::is_same_v<T, double>)
+            if (!std::isfinite(value)) throw bad();
+          *p = value;
+        },
+        field);
+  } catch (const YAML::Exception&) {
+    throw bad();
+  }
+}
+
+void setFromJson(const std::string& key, const Field& field, const nlohmann::json& v, const std::string& source) {
+  const bool ok = std::visit(
+      [&](auto* p) {
+        using T = std::remove_pointer_t<decltype(p)>;
+        if constexpr (std::is_same_v<T, std::string>) {
+          if (!v.is_string()) return false;
+        } else if constexpr (std::is_same_v<T, bool>) {
+          if (!v.is_boolean()) return false;
+        } else if constexpr (std::is_same_v<T, int>) {
+          if (!v.is_number_integer()) return false;
+        } else {
+          if (!v.is_number() || !std::isfinite(v.get<double>())) return false;
+        }
+        *p = v.get<T>();
+        return true;
+      },
+      field);
+  if (!ok) throw Error(source + ": key '" + key + "' must be " + typeName(field) + ", got " + v.dump());
+}
+
+void flattenJson(const nlohmann::json& j, const std::string& prefix,
+                 std::vector<std::pair<std::string, nlohmann::json>>& out) {
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    const std::string key = prefix + it.key();
+    if (it->is_object()) flattenJson(*it, key + ".", out);
+    else out.emplace_back(key, *it);
+  }
+}
+
+Field* find(std::vector<std::pair<std::string, Field>>& all, const std::string& key) {
+  for (auto& [k, f] : all)
+    if (k == key) return &f;
+  return nullptr;
+}
+
+std::string knownKeys(std::vector<std::pair<std::string, Field>>& all) {
+  std::string s;
+  for (const auto& [k, f] : all) s += (s.empty() ? "" : ", ") + k;
+  return s;
+}
+}  // namespace
+
+std::string configToYaml(const SystemConfig& config) {
+  SystemConfig c = config;
+  // Written by hand rather than through a YAML tree: in fields()'s order, each group once (its keys are
+  // listed together), numbers in their shortest form that reads back exactly.
+  std::string out = "# cnnslam configuration (cnnslam config --dump); read with cnnslam run --config FILE.yaml\n";
+  std::string group;
+  for (const auto& [key, field] : fields(c)) {
+    const std::size_t dot = key.find('.');
+    const std::string g = dot == std::string::npos ? "" : key.substr(0, dot);
+    const std::string name = dot == std::string::npos ? key : key.substr(dot + 1);
+    if (g != group && !g.empty()) out += g + ":\n";
+    group = g;
+    std::string value = std::visit(
+        [](auto* p) -> std::string {
+          using T = std::remove_pointer_t<decltype(p)>;
+          if constexpr (std::is_same_v<T, std::string>) {
+            YAML::Emitter e;
+            e << YAML::DoubleQuoted << *p;
+            return e.c_str();
+          } else if constexpr (std::is_same_v<T, bool>) {
+            return *p ? "true" : "false";
+          } else {
+            char buf[64];
+            const auto r = std::to_chars(buf, buf + sizeof buf, *p);
+            std::string v(buf, r.ptr);
+            // A whole number stays a float for a float key (10.0, not 10), so the file says its type.
+            if constexpr (std::is_same_v<T, double>)
+              if (v.find_first_of(".eEn") == std::string::npos) v += ".0";
+            return v;
+          }
+        },
+        field);
+    out += (g.empty() ? "" : "  ") + name + ": " + value + "\n";
+  }
+  return out;
+}
+
+nlohmann::json configToJson(const SystemConfig& config) {
+  SystemConfig c = config;
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [key, field] : fields(c)) {
+    std::string path(1, '/');
+    path += key;
+    std::replace(path.begin(), path.end(), '.', '/');
+    const nlohmann::json::json_pointer ptr(path);
+    std::visit([&](auto* p) { j[ptr] = *p; }, field);
+  }
+  return j;
+}
+
+void applyConfigYaml(const std::string& yaml_text, SystemConfig& config, const std::string& source) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    throw Error(source + ": not valid YAML (" + e.msg + ", line " + std::to_string(e.mark.line + 1) + ")");
+  }
+  if (root.IsNull()) return;  // an empty file: the defaults
+  if (!root.IsMap()) throw Error(source + ": a configuration is a map of keys to values");
+  std::vector<std::pair<std::string, YAML::Node>> entries;
+  flatten(root, "", entries, source);
+  SystemConfig updated = config;  // all or nothing: a bad key leaves the configuration as it was
+  auto all = fields(updated);
+  for (const auto& [key, value] : entries) {
+    Field* f = find(all, key);
+    if (!f) throw Error(source + ": unknown key '" + key + "' (known: " + knownKeys(all) + ")");
+    setFromYaml(key, *f, value, source);
+  }
+  config = updated;
+}
+
+void applyConfigJson(const nlohmann::json& j, SystemConfig& config, const std::string& source) {
+  if (j.is_null()) return;
+  if (!j.is_object()) throw Error(source + ": a configuration is a map of keys to values");
+  std::vector<std::pair<std::string, nlohmann::json>> entries;
+  flattenJson(j, "", entries);
+  SystemConfig updated = config;
+  auto all = fields(updated);
+  for (const auto& [key, value] : entries) {
+    Field* f = find(all, key);
+    if (!f) throw Error(source + ": unknown key '" + key + "' (known: " + knownKeys(all) + ")");
+    setFromJson(key, *f, value, source);
+  }
+  config = updated;
+}
+
+void loadConfigYaml(const fs::path& path, SystemConfig& config) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw Error(path, "configuration file does not exist");
+  std::ifstream in(path);
+  if (!in) throw Error(path, "cannot read the configuration file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  applyConfigYaml(ss.str(), config, path.string());
+}
+
+}  // namespace cnnslam::system

@@ -1,0 +1,116 @@
+// cnnslam::System, the facade every front end drives: a rendered sequence through track() and finish()
+// gives the trajectory against the ground truth, the same trajectory as the stages wired by hand would
+// (the odometry's, before the graph), key-frame maps and a fused model; bad configurations and misuse are
+// errors, not crashes.
+#include "cnnslam/system/system.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "cnnslam/eval/ate.h"
+#include "cnnslam/synth/sequence_writer.h"
+#include "cnnslam/system/keyframe_maps.h"
+#include "cnnslam/system/model_builder.h"
+#include "cnnslam/util/error.h"
+
+using namespace cnnslam;
+
+namespace {
+
+std::vector<data::Frame> renders(int frames) {
+  synth::SynthOptions o;
+  o.seed = 3;
+  o.num_frames = frames;
+  o.width = 320;
+  o.height = 240;
+  return synth::renderFrames(o);
+}
+
+TEST(System, ARenderedSequenceTrackedThroughTheFacade) {
+  synth::SynthOptions o;
+  o.width = 320;
+  o.height = 240;
+  const auto seq = renders(90);
+  ASSERT_EQ(seq.size(), 90u);
+  system::SystemConfig config;
+  config.depth_source = "simulated";
+  config.sequential = true;
+  system::SystemInput input;
+  input.has_depth = true;
+  system::System slam(synth::synthCamera(o), config, input);
+  EXPECT_EQ(slam.mode(), "simulated");
+  EXPECT_TRUE(slam.metricMap());
+  struct Count : publish::OutputSink {
+    int frames = 0, final_keyframes = 0;
+    void onFrame(const publish::FrameReport&) override { ++frames; }
+    void onKeyframe(const publish::KeyframeReport& r) override { final_keyframes += r.final; }
+  } count;
+  slam.addSink(&count);
+  slam.setInitialPose(*seq.front().T_w_c_gt);
+  int tracked = 0;
+  for (const auto& f : seq) tracked += slam.track(f).tracked;
+  EXPECT_THROW(slam.addSink(&count), Error);  // sinks come before the first frame
+  EXPECT_EQ(slam.finish(), "");
+  EXPECT_EQ(slam.buildModel(), "");
+  EXPECT_EQ(tracked, 90);
+  EXPECT_EQ(count.frames, 90);
+  EXPECT_EQ(count.final_keyframes, slam.stats().keyframes);
+
+  data::Trajectory gt;
+  for (const auto& f : seq) gt.push_back({f.timestamp_s, *f.T_w_c_gt});
+  eval::AteOptions ao;
+  ao.alignment = eval::Alignment::None;
+  // Metric (simulated) depth and the first frame at its true pose: no alignment. The odometry on this render
+  // is within a centimetre (0.008 m); after the pose graph 0.050 m (the back end still bends good odometry
+  // on renders: issue 15), so the bound on the final trajectory only catches a facade that breaks it.
+  const double ate_final = eval::computeAte(gt, slam.trajectory(), ao).error_m.rmse;
+  const double ate_odometry = eval::computeAte(gt, slam.odometryTrajectory(), ao).error_m.rmse;
+  std::printf("ATE without alignment: odometry %.4f m, final %.4f m\n", ate_odometry, ate_final);
+  EXPECT_LT(ate_odometry, 0.02);
+  EXPECT_LT(ate_final, 0.08);
+  EXPECT_TRUE(slam.graphUsed());
+  EXPECT_EQ(slam.trajectory().size(), 90u);
+  EXPECT_EQ(static_cast<int>(slam.keyframeTrajectory().size()), slam.stats().keyframes);
+  EXPECT_EQ(static_cast<int>(slam.keyframePoses().size()), slam.stats().keyframes);
+  EXPECT_EQ(static_cast<int>(slam.keyframeMaps().maps().size()), slam.stats().keyframes);
+  EXPECT_GT(slam.model().points().size(), 1000u);
+  const nlohmann::json report = slam.report();
+  EXPECT_EQ(report["counts"]["frames"], 90);
+  EXPECT_EQ(report["depth_source"], "simulated");
+  EXPECT_TRUE(report.contains("global_model"));
+  EXPECT_EQ(slam.finish(), "");  // idempotent
+  EXPECT_THROW(slam.track(seq.front()), Error);  // after finish()
+}
+
+TEST(System, ConfigurationsItCannotRunAreErrorsNamingTheSetting) {
+  synth::SynthOptions o;
+  o.width = 320;
+  o.height = 240;
+  const camera::PinholeCamera camera = synth::synthCamera(o);
+  const auto errorOf = [&](system::SystemConfig c, bool has_depth) -> std::string {
+    system::SystemInput input;
+    input.has_depth = has_depth;
+    try {
+      system::System slam(camera, c, input);
+    } catch (const Error& e) {
+      return e.what();
+    }
+    return "";
+  };
+  system::SystemConfig c;
+  c.depth_source = "lidar";
+  EXPECT_NE(errorOf(c, true).find("depth_source"), std::string::npos);
+  c.depth_source = "sensor";
+  EXPECT_NE(errorOf(c, false).find("needs depth images"), std::string::npos);
+  c.depth_source = "simulated";
+  EXPECT_NE(errorOf(c, false).find("simulated"), std::string::npos);
+  c.levels = 9;
+  EXPECT_NE(errorOf(c, true).find("levels"), std::string::npos);
+  c = {};
+  c.depth_source = "cnn";
+  c.model = "/nonexistent/card.yaml";
+  EXPECT_NE(errorOf(c, true).find("/nonexistent/card.yaml"), std::string::npos);
+}
+
+}  // namespace
