@@ -37,6 +37,9 @@ find_package(CLI11 REQUIRED)
 find_package(TBB REQUIRED)
 find_package(Ceres 2 REQUIRED)
 find_package(Threads REQUIRED)
+# The browser viewer's server: Debian's cpp-httplib (a shared library and its header; pkg-config only).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 
 # Each folder under src/cnnslam is one module (an object library); together they form the
 # library `cnnslam`. Tests link only the modules they exercise, so one module builds alone.

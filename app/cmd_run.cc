@@ -91,6 +91,12 @@ void registerRun(CLI::App& root) {
   cmd->add_flag("--anchor-to-gt", args->anchor_to_gt,
                 "Start at the first frame's ground-truth pose, so that ATE without alignment measures drift");
   cmd->add_flag("--no-progress", args->no_progress, "No progress bar");
+  cmd->add_option("--serve", args->serve_port,
+                  "The live viewer in a browser on this port while the run goes (0: any free port; the URL is printed)")
+      ->check(CLI::Range(0, 65535));
+  cmd->add_option("--serve-address", args->serve_address,
+                  "Address the viewer binds to (default 127.0.0.1: this machine only; 0.0.0.0: every interface)")
+      ->capture_default_str();
   auto* seq = setting(cmd->add_flag("--sequential", cli->sequential,
                                     "Run the depth network in the frame loop: identical results run to run (for "
                                     "evaluation and tests)"),

@@ -22,6 +22,8 @@
 #include "cnnslam/util/atomic_file.h"
 #include "cnnslam/util/error.h"
 #include "cnnslam/util/process_memory.h"
+#include "cnnslam/viewer/viewer_state.h"
+#include "cnnslam/viewer/web_server.h"
 #include "progress.h"
 
 namespace cnnslam::app {
@@ -74,6 +76,16 @@ RunOutcome runPipeline(const RunArgs& args) {
     if (!fs::is_directory(out, ec)) throw Error(out, "cannot create the output folder");
   }
   spdlog::info("input: {}", source->describe());
+  // The browser viewer: a sink of the system's, served from a thread of its own while the run goes.
+  std::unique_ptr<viewer::ViewerState> view;
+  std::unique_ptr<viewer::WebServer> server;
+  if (args.serve_port >= 0) {
+    view = std::make_unique<viewer::ViewerState>(slam.processingCamera());
+    slam.addSink(view.get());
+    server = std::make_unique<viewer::WebServer>(*view, args.serve_address, args.serve_port);
+    std::printf("cnnslam run: the viewer is at %s\n", server->url().c_str());
+    std::fflush(stdout);
+  }
   if (args.anchor_to_gt) {
     if (!dataset || !dataset->hasGroundTruth())
       throw Error(source->describe() + ": --anchor-to-gt needs a dataset with ground truth");
@@ -95,6 +107,7 @@ RunOutcome runPipeline(const RunArgs& args) {
       if (args.max_frames >= 0 && slam.stats().frames >= args.max_frames) break;
       std::optional<data::Frame> frame = source->next();
       if (!frame) break;
+      if (view) view->setCurrentImage(frame->image_bgr);
       slam.track(*frame);
       progress.update(static_cast<size_t>(slam.stats().frames), slam.stats().keyframes, slam.stats().lost_frames);
     }
@@ -109,6 +122,7 @@ RunOutcome runPipeline(const RunArgs& args) {
   const std::string finish_error = slam.finish(failed);
   if (!finish_error.empty() && !failed) ended = "error: " + finish_error;
   progress.finish();
+  if (view) view->setStatus(ended);
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const double cpu_s = util::processCpuSeconds() - cpu_start_s;
 

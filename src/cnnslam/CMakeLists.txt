@@ -16,6 +16,7 @@ add_subdirectory(map)
 add_subdirectory(optimize)
 add_subdirectory(loop)
 add_subdirectory(system)
+add_subdirectory(viewer)
 
 get_property(modules GLOBAL PROPERTY CNNSLAM_MODULES)
 add_library(cnnslam INTERFACE)

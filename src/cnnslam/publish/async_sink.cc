@@ -58,7 +58,8 @@ void AsyncSink::run() {
     std::string failure;
     try {
       if (const auto* f = std::get_if<FrameReport>(&item)) inner_.onFrame(*f);
-      else inner_.onKeyframe(std::get<KeyframeReport>(item));
+      else if (const auto* k = std::get_if<KeyframeReport>(&item)) inner_.onKeyframe(*k);
+      else inner_.onKeyframePoses(std::get<KeyframePosesReport>(item));
     } catch (const std::exception& e) {
       failure = name_ + ": " + e.what();
     } catch (...) {

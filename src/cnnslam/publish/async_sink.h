@@ -26,6 +26,7 @@ class AsyncSink : public OutputSink {
 
   void onFrame(const FrameReport& r) override { push(r); }
   void onKeyframe(const KeyframeReport& r) override { push(r); }
+  void onKeyframePoses(const KeyframePosesReport& r) override { push(r); }
   // Waits until the wrapped sink has seen every report. If the sink threw, the reports after that one
   // were dropped, and this throws cnnslam::Error with its name and message.
   void flush();
@@ -33,7 +34,7 @@ class AsyncSink : public OutputSink {
   void check();
 
  private:
-  using Item = std::variant<FrameReport, KeyframeReport>;
+  using Item = std::variant<FrameReport, KeyframeReport, KeyframePosesReport>;
   void push(Item item);
   void run();
 

@@ -2,12 +2,14 @@
 // Everything the pipeline reports goes through an OutputSink (as DSO's Output3DWrapper): the core never
 // depends on a viewer or on files; headless is the default. Sinks are called from the frame thread.
 #include <array>
+#include <map>
 #include <string>
 #include <vector>
 
 #include <opencv2/core/mat.hpp>
 
 #include "cnnslam/geometry/se3.h"
+#include "cnnslam/geometry/sim3.h"
 
 namespace cnnslam::publish {
 
@@ -57,11 +59,20 @@ struct KeyframeReport {
   cv::Mat gray8_detail;
 };
 
+// After an optimisation of the key-frame graph (a loop closed, the bundle moved key-frames): every key-frame's
+// pose as it now stands (S_w_kf maps its points, in its depth units, into the world), as DSO publishes its
+// key-frames after each optimisation. Frames re-place with their key-frame (FrameReport::keyframe_id).
+struct KeyframePosesReport {
+  int optimisation = 0;  // counts up through the run
+  std::map<int, geometry::Sim3> S_w_kf;
+};
+
 class OutputSink {
  public:
   virtual ~OutputSink() = default;
   virtual void onFrame(const FrameReport&) {}
   virtual void onKeyframe(const KeyframeReport&) {}
+  virtual void onKeyframePoses(const KeyframePosesReport&) {}
 };
 
 // Fans reports out to several sinks.
@@ -73,6 +84,9 @@ class SinkList : public OutputSink {
   }
   void onKeyframe(const KeyframeReport& r) override {
     for (auto* s : sinks_) s->onKeyframe(r);
+  }
+  void onKeyframePoses(const KeyframePosesReport& r) override {
+    for (auto* s : sinks_) s->onKeyframePoses(r);
   }
 
  private:

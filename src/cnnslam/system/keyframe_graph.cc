@@ -587,7 +587,11 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
     optimise_s = seconds(t0);
     if (!result.usable) spdlog::warn("key-frame graph: the optimisation failed ({})", result.message);
   }
+  // Published for the live consumers (a viewer): the poses as they stand after this key-frame.
+  std::map<int, geometry::Sim3> poses = keyframePoses();
   std::lock_guard<std::mutex> lock(mutex_);
+  ++latest_poses_.optimisation;
+  latest_poses_.S_w_kf = std::move(poses);
   ++stats_.tracking_edges;
   if (R_p_k) ++stats_.feature_rotations;
   stats_.rotation_edges += rotation_edges;
@@ -654,6 +658,13 @@ std::map<int, KeyframeGraph::DepthSamples> KeyframeGraph::bundleDepthSamples() c
     }
   }
   return out;
+}
+
+bool KeyframeGraph::latestPoses(publish::KeyframePosesReport& report) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (latest_poses_.optimisation == report.optimisation) return false;
+  report = latest_poses_;
+  return true;
 }
 
 KeyframeGraphStats KeyframeGraph::stats() const {

@@ -148,6 +148,9 @@ class KeyframeGraph : public publish::OutputSink {
   };
   std::map<int, DepthSamples> bundleDepthSamples() const;
   KeyframeGraphStats stats() const;
+  // Any thread, while the run goes: the key-frame poses after the latest optimisation, when there was one
+  // since `report.optimisation` (then `report` is replaced and true returned).
+  bool latestPoses(publish::KeyframePosesReport& report) const;
 
  private:
   struct Node {
@@ -218,6 +221,7 @@ class KeyframeGraph : public publish::OutputSink {
   bool busy_ = false, stop_ = false;
   std::string error_;
   KeyframeGraphStats stats_;
+  publish::KeyframePosesReport latest_poses_;  // after the latest optimisation (guarded by mutex_)
   std::thread worker_;
 };
 

@@ -175,6 +175,8 @@ publish::FrameReport System::track(const data::Frame& frame) {
   if (finished_) throw Error("System::track: the run has finished");
   started_ = true;
   publish::FrameReport r = odometry_->process(frame);
+  // The graph's latest poses, on the frame thread as every report (the graph optimises on its own thread).
+  if (graph_ && graph_->latestPoses(published_poses_)) sinks_.onKeyframePoses(published_poses_);
   keyframe_writer_->check();  // a full disk, say: stop now rather than at the end
   model_worker_->check();
   return r;
@@ -271,6 +273,11 @@ std::string System::finish(bool after_error) {
       spdlog::info("pose graph: {} key-frames, {} view edges, {} loop edges ({} rejected by the optimiser)",
                    gs.keyframes, gs.view_edges, gs.loop_edges, gs.rejected_edges);
       graph_used_ = true;
+      // The final poses to the live consumers (the last key-frames' optimisations came after the last frame).
+      publish::KeyframePosesReport final_poses;
+      final_poses.optimisation = published_poses_.optimisation + 1;
+      final_poses.S_w_kf = poses;
+      sinks_.onKeyframePoses(final_poses);
     } catch (const std::exception& e) {
       spdlog::error("{}; the trajectory is the odometry's", e.what());
       graph_json_ = {{"error", e.what()}};

@@ -160,6 +160,7 @@ class System {
   std::unique_ptr<KeyframeGraph> graph_;
   bool started_ = false, finished_ = false, graph_used_ = false;
   std::string finish_error_;
+  publish::KeyframePosesReport published_poses_;
   data::Trajectory trajectory_, keyframe_trajectory_;
   nlohmann::json graph_json_, model_json_;
 };

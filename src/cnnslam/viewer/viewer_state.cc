@@ -1,0 +1,218 @@
+#include "cnnslam/viewer/viewer_state.h"
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "cnnslam/io/trajectory_tum.h"
+#include "cnnslam/map/model_ply.h"
+#include "cnnslam/util/error.h"
+
+namespace cnnslam::viewer {
+namespace fs = std::filesystem;
+
+ViewerState::ViewerState(camera::PinholeCamera camera, ViewerSettings settings)
+    : camera_(std::move(camera)), settings_(settings) {
+  if (settings_.point_stride_px < 1) settings_.point_stride_px = 1;
+}
+
+Eigen::Vector3d ViewerState::framePosition(const FrameRecord& f) const {
+  const auto it = keyframes_.find(f.keyframe_id);
+  if (it == keyframes_.end()) return f.position_w;
+  const Keyframe& k = it->second;
+  // S_w_kf * T_kf_c: the frame's offset in the key-frame's units.
+  return k.T_w_kf.block<3, 3>(0, 0) * (k.scale * f.T_kf_c.block<3, 1>(0, 3)) + k.T_w_kf.block<3, 1>(0, 3);
+}
+
+void ViewerState::onFrame(const publish::FrameReport& r) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto now = std::chrono::steady_clock::now();
+  if (!any_frame_) first_frame_ = now;
+  any_frame_ = true;
+  last_frame_ = now;
+  FrameRecord f;
+  f.tracked = r.tracked;
+  f.position_w = r.T_w_c.translation();
+  const auto it = odometry_poses_.find(r.keyframe_id);
+  if (it != odometry_poses_.end()) {
+    f.keyframe_id = r.keyframe_id;
+    f.T_kf_c = it->second.inverse().matrix() * r.T_w_c.matrix();
+  }
+  frames_.push_back(f);
+  if (!r.tracked) ++lost_;
+  last_index_ = r.index;
+  last_tracked_ = r.tracked;
+  last_failure_ = r.failure;
+  status_ = "running";
+  ++version_;
+}
+
+void ViewerState::onKeyframe(const publish::KeyframeReport& r) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  Keyframe& k = keyframes_[r.id];
+  if (!r.final) {
+    odometry_poses_[r.id] = r.T_w_kf;
+    k.T_w_kf = r.T_w_kf.matrix();
+    k.scale = 1.0;
+  }
+  if (r.final && !r.depth_m.empty() && !r.image_bgr.empty() && r.image_bgr.size() == r.depth_m.size()) {
+    const camera::PinholeCamera cam = camera_.scaled(r.depth_m.cols, r.depth_m.rows);
+    k.points_kf.clear();
+    k.colours.clear();
+    const int step = settings_.point_stride_px;
+    for (int y = step / 2; y < r.depth_m.rows; y += step)
+      for (int x = step / 2; x < r.depth_m.cols; x += step) {
+        const float z = r.depth_m.at<float>(y, x);
+        if (!(z > 0) || !std::isfinite(z)) continue;
+        k.points_kf.emplace_back(static_cast<float>((x - cam.cx()) / cam.fx() * z),
+                                 static_cast<float>((y - cam.cy()) / cam.fy() * z), z);
+        const cv::Vec3b c = r.image_bgr.at<cv::Vec3b>(y, x);
+        k.colours.emplace_back(c[2] / 255.0f, c[1] / 255.0f, c[0] / 255.0f);
+      }
+  }
+  ++version_;
+}
+
+void ViewerState::onKeyframePoses(const publish::KeyframePosesReport& r) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (const auto& [id, S] : r.S_w_kf) {
+    Keyframe& k = keyframes_[id];
+    k.T_w_kf = S.toSE3().matrix();
+    k.scale = S.scale();
+  }
+  ++version_;
+}
+
+void ViewerState::setCurrentImage(const cv::Mat& bgr) {
+  if (bgr.empty() || bgr.type() != CV_8UC3) return;
+  const auto now = std::chrono::steady_clock::now();
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!jpeg_.empty() && std::chrono::duration<double>(now - last_image_).count() < settings_.image_interval_s) return;
+    last_image_ = now;
+  }
+  // Encoded outside the lock: the server may be reading the last one.
+  cv::Mat small;
+  const double f = std::min(1.0, static_cast<double>(settings_.image_width) / bgr.cols);
+  cv::resize(bgr, small, cv::Size(), f, f, cv::INTER_AREA);
+  std::vector<uchar> buf;
+  cv::imencode(".jpg", small, buf, {cv::IMWRITE_JPEG_QUALITY, 80});
+  std::lock_guard<std::mutex> lock(mutex_);
+  jpeg_.assign(buf.begin(), buf.end());
+}
+
+void ViewerState::setStatus(const std::string& status) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  status_ = status;
+  ++version_;
+}
+
+nlohmann::json ViewerState::state() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  nlohmann::json j;
+  j["status"] = status_;
+  j["frames"] = frames_.size();
+  j["keyframes"] = keyframes_.size();
+  j["lost"] = lost_;
+  double fps = fixed_fps_;
+  if (fps < 0) {
+    const double span = std::chrono::duration<double>(last_frame_ - first_frame_).count();
+    fps = frames_.size() > 1 && span > 0 ? (frames_.size() - 1) / span : 0.0;
+  }
+  j["fps"] = fps;
+  j["current"] = {{"index", last_index_}, {"tracked", last_tracked_}, {"failure", last_failure_}};
+  nlohmann::json traj = nlohmann::json::array();
+  for (const FrameRecord& f : frames_) {
+    const Eigen::Vector3d p = framePosition(f);
+    traj.push_back({p.x(), p.y(), p.z()});
+  }
+  j["trajectory"] = std::move(traj);
+  nlohmann::json kfs = nlohmann::json::array();
+  for (const auto& [id, k] : keyframes_) {
+    std::vector<double> m(16);
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c) m[static_cast<std::size_t>(r * 4 + c)] = k.T_w_kf(r, c);
+    kfs.push_back({{"id", id}, {"T_w_c", m}, {"scale", k.scale}});
+  }
+  j["keyframe_poses"] = std::move(kfs);
+  j["camera"] = {{"width", camera_.width()}, {"height", camera_.height()}, {"fx", camera_.fx()},
+                 {"fy", camera_.fy()},       {"cx", camera_.cx()},         {"cy", camera_.cy()}};
+  std::size_t points = static_points_.size();
+  for (const auto& [id, k] : keyframes_) points += k.points_kf.size();
+  j["points"] = points;
+  j["version"] = version_;
+  return j;
+}
+
+std::string ViewerState::pointsBinary() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<float> v;
+  const auto put = [&](const Eigen::Vector3f& p, const Eigen::Vector3f& c) {
+    v.insert(v.end(), {p.x(), p.y(), p.z(), c.x(), c.y(), c.z()});
+  };
+  for (std::size_t i = 0; i < static_points_.size(); ++i) put(static_points_[i], static_colours_[i]);
+  for (const auto& [id, k] : keyframes_) {
+    const Eigen::Matrix3f R = (k.T_w_kf.block<3, 3>(0, 0) * k.scale).cast<float>();
+    const Eigen::Vector3f t = k.T_w_kf.block<3, 1>(0, 3).cast<float>();
+    for (std::size_t i = 0; i < k.points_kf.size(); ++i) put(R * k.points_kf[i] + t, k.colours[i]);
+  }
+  std::string out(v.size() * sizeof(float), '\0');
+  if (!v.empty()) std::memcpy(out.data(), v.data(), out.size());
+  return out;
+}
+
+std::string ViewerState::frameJpeg() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return jpeg_;
+}
+
+std::unique_ptr<ViewerState> ViewerState::fromRunFolder(const fs::path& dir) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw Error(dir, "is not a run folder");
+  if (!fs::is_regular_file(dir / "trajectory.txt", ec))
+    throw Error(dir / "trajectory.txt", "missing: not a folder that cnnslam run wrote");
+  std::unique_ptr<ViewerState> state(new ViewerState());
+  ViewerState& s = *state;
+  // The processing camera is not in the folder's files; a nominal one draws the frustums' shape.
+  s.camera_ = camera::PinholeCamera(320, 240, 260, 260, 159.5, 119.5);
+  const nlohmann::json run = [&] {
+    const fs::path p = dir / "run.json";
+    if (!fs::is_regular_file(p, ec)) return nlohmann::json();
+    try {
+      std::ifstream in(p);
+      return nlohmann::json::parse(in);
+    } catch (const std::exception& e) {
+      throw Error(p, std::string("not valid JSON: ") + e.what());
+    }
+  }();
+  if (run.contains("processing")) {
+    const int w = run["processing"].value("width", 320), h = run["processing"].value("height", 240);
+    s.camera_ = camera::PinholeCamera(w, h, 0.8125 * w, 0.8125 * w, 0.5 * w - 0.5, 0.5 * h - 0.5);
+  }
+  for (const data::StampedPose& p : io::readTrajectoryTum(dir / "trajectory.txt")) {
+    FrameRecord f;
+    f.position_w = p.T_w_c.translation();
+    f.tracked = true;
+    s.frames_.push_back(f);
+  }
+  if (fs::is_regular_file(dir / "keyframes.txt", ec)) {
+    int id = 0;
+    for (const data::StampedPose& p : io::readTrajectoryTum(dir / "keyframes.txt")) s.keyframes_[id++].T_w_kf = p.T_w_c.matrix();
+  }
+  if (fs::is_regular_file(dir / "map.ply", ec))
+    for (const map::ModelPoint& m : map::readModelPly(dir / "map.ply")) {
+      s.static_points_.push_back(m.position_w);
+      s.static_colours_.emplace_back(m.colour_bgr[2] / 255.0f, m.colour_bgr[1] / 255.0f, m.colour_bgr[0] / 255.0f);
+    }
+  if (run.contains("counts")) s.lost_ = run["counts"].value("lost_frames", 0);
+  if (run.contains("timing")) s.fixed_fps_ = run["timing"].value("fps", 0.0);
+  s.status_ = "finished run " + dir.string() + " (" + run.value("ended", std::string("?")) + ")";
+  s.last_index_ = static_cast<int>(s.frames_.size()) - 1;
+  s.last_tracked_ = true;
+  return state;
+}
+
+}  // namespace cnnslam::viewer

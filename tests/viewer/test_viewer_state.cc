@@ -1,0 +1,97 @@
+// ViewerState: the viewer's trajectory and points follow the key-frames' latest poses (a loop closure shows at
+// once), and a finished run's folder loads or is a clear error.
+#include "cnnslam/viewer/viewer_state.h"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <fstream>
+
+#include "cnnslam/util/error.h"
+#include "test_support.h"
+
+using namespace cnnslam;
+
+namespace {
+
+publish::KeyframeReport keyframe(int id, const geometry::SE3& T_w_kf, bool final) {
+  publish::KeyframeReport r;
+  r.id = id;
+  r.final = final;
+  r.T_w_kf = T_w_kf;
+  if (final) {
+    r.depth_m = cv::Mat(24, 32, CV_32FC1, cv::Scalar(2.0f));
+    r.image_bgr = cv::Mat(24, 32, CV_8UC3, cv::Scalar(0, 0, 255));
+  }
+  return r;
+}
+
+publish::FrameReport frame(int index, int keyframe_id, const geometry::SE3& T_w_c) {
+  publish::FrameReport r;
+  r.index = index;
+  r.keyframe_id = keyframe_id;
+  r.T_w_c = T_w_c;
+  r.tracked = true;
+  return r;
+}
+
+TEST(ViewerState, TrajectoryAndPointsFollowTheKeyframesLatestPoses) {
+  viewer::ViewerSettings settings;
+  settings.point_stride_px = 4;
+  viewer::ViewerState s(camera::PinholeCamera(32, 24, 30, 30, 15.5, 11.5), settings);
+  const geometry::SE3 I;
+  const geometry::SE3 T_w_kf1(geometry::SO3(), Eigen::Vector3d(1, 0, 0));
+  s.onKeyframe(keyframe(0, I, false));
+  s.onFrame(frame(0, 0, I));
+  s.onKeyframe(keyframe(1, T_w_kf1, false));
+  s.onFrame(frame(1, 1, geometry::SE3(geometry::SO3(), Eigen::Vector3d(1.5, 0, 0))));
+  s.onKeyframe(keyframe(1, T_w_kf1, true));
+  nlohmann::json j = s.state();
+  ASSERT_EQ(j["frames"], 2);
+  EXPECT_NEAR(j["trajectory"][1][0].get<double>(), 1.5, 1e-9);
+  const std::size_t n = j["points"].get<std::size_t>();
+  EXPECT_EQ(n, 8u * 6u);  // 32 x 24 every 4th pixel
+  std::string bin = s.pointsBinary();
+  ASSERT_EQ(bin.size(), n * 6 * sizeof(float));
+  float p[6];
+  std::memcpy(p, bin.data(), sizeof p);
+  EXPECT_NEAR(p[2], 2.0f, 1e-6);          // depth 2 along the key-frame's axis
+  EXPECT_NEAR(p[3], 1.0f, 1e-6);          // red (the image's BGR 0, 0, 255)
+  // An optimisation moves key-frame 1 by +1 in y and doubles its scale: its frame and its points follow.
+  publish::KeyframePosesReport poses;
+  poses.optimisation = 1;
+  poses.S_w_kf[0] = geometry::Sim3::fromSE3(I);
+  poses.S_w_kf[1] = geometry::Sim3(geometry::SO3(), Eigen::Vector3d(1, 1, 0), 2.0);
+  s.onKeyframePoses(poses);
+  j = s.state();
+  EXPECT_NEAR(j["trajectory"][1][0].get<double>(), 1.0 + 2.0 * 0.5, 1e-9);
+  EXPECT_NEAR(j["trajectory"][1][1].get<double>(), 1.0, 1e-9);
+  EXPECT_NEAR(j["trajectory"][0][0].get<double>(), 0.0, 1e-9);
+  bin = s.pointsBinary();
+  std::memcpy(p, bin.data(), sizeof p);
+  EXPECT_NEAR(p[2], 4.0f, 1e-5);  // scale 2
+  EXPECT_GT(j["version"].get<long>(), 0);
+}
+
+TEST(ViewerState, AFinishedRunLoadsOrIsAClearError) {
+  test::TempDir dir("cnnslam_viewer");
+  try {
+    viewer::ViewerState::fromRunFolder(dir.path());
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("trajectory.txt"), std::string::npos) << e.what();
+  }
+  std::ofstream(dir / "trajectory.txt") << "0 0 0 0 0 0 0 1\n1 1 0 0 0 0 0 1\n2 2 0 0 0 0 0 1\n";
+  std::ofstream(dir / "keyframes.txt") << "0 0 0 0 0 0 0 1\n2 2 0 0 0 0 0 1\n";
+  std::ofstream(dir / "run.json") << R"({"ended": "completed", "counts": {"lost_frames": 1}, "timing": {"fps": 31.5}})";
+  const auto s = viewer::ViewerState::fromRunFolder(dir.path());
+  const nlohmann::json j = s->state();
+  EXPECT_EQ(j["frames"], 3);
+  EXPECT_EQ(j["keyframes"], 2);
+  EXPECT_EQ(j["lost"], 1);
+  EXPECT_DOUBLE_EQ(j["fps"].get<double>(), 31.5);
+  std::ofstream(dir / "run.json") << "{not json";
+  EXPECT_THROW(viewer::ViewerState::fromRunFolder(dir.path()), Error);
+}
+
+}  // namespace
