@@ -23,6 +23,11 @@ add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 if(CMAKE_BUILD_TYPE STREQUAL "Release")
   add_compile_options(-O3 -march=native)
 endif()
+# No fused multiply-adds chosen by the compiler: where GCC fuses a*b+c depends on what it inlined, so a
+# change of code elsewhere in a function changed the last bits of its results, and through the odometry's
+# thresholds the --sequential trajectory (7-Scenes ATE Sim(3) 0.070 -> 0.080 m for a change that computes
+# nothing new). Without contraction the arithmetic is the source's, whatever is inlined.
+add_compile_options(-ffp-contract=off)
 if(CNNSLAM_TSAN)
   add_compile_options(-fsanitize=thread -g)
   add_link_options(-fsanitize=thread)

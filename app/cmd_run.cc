@@ -91,6 +91,10 @@ void registerRun(CLI::App& root) {
   cmd->add_flag("--anchor-to-gt", args->anchor_to_gt,
                 "Start at the first frame's ground-truth pose, so that ATE without alignment measures drift");
   cmd->add_flag("--no-progress", args->no_progress, "No progress bar");
+  cmd->add_option("--save-map", args->save_map,
+                  "Write the run's key-frames (poses after the pose graph, depth, images) as a map to this folder");
+  cmd->add_option("--load-map", args->load_map,
+                  "Start in a map that --save-map wrote (same camera): relocalise in it and track in its frame");
   cmd->add_option("--serve", args->serve_port,
                   "The live viewer in a browser on this port while the run goes (0: any free port; the URL is printed)")
       ->check(CLI::Range(0, 65535));

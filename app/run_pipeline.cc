@@ -68,6 +68,8 @@ RunOutcome runPipeline(const RunArgs& args) {
   maps.keep_in_memory = args.config.depth_source != "sensor" && input.has_depth;
   // Creating the system loads the networks (and checks their cards) before anything is written.
   system::System slam(source->camera(), args.config, input, maps);
+  if (!args.load_map.empty()) slam.loadMap(args.load_map);
+  if (!args.save_map.empty()) slam.recordMap();
   // With a network, the dataset's depth is read only for the evaluation, at the key-frames, after the run.
   if (dataset) dataset->setStreamDepth(slam.mode() != "cnn");
   {
@@ -133,6 +135,14 @@ RunOutcome runPipeline(const RunArgs& args) {
     io::writeTrajectoryTum(out / "trajectory_odometry.txt", slam.odometryTrajectory(),
                            "cnnslam odometry trajectory, every frame, before the pose graph");
   io::writeTrajectoryTum(out / "keyframes.txt", slam.keyframeTrajectory(), "cnnslam key-frame poses");
+  if (!args.save_map.empty()) {
+    try {
+      slam.saveMap(args.save_map);
+    } catch (const std::exception& e) {
+      spdlog::error("{}", e.what());
+      if (ended == "completed" || ended == "interrupted") ended = std::string("error: ") + e.what();
+    }
+  }
 
   const std::string model_error = slam.buildModel();
   if (!model_error.empty() && (ended == "completed" || ended == "interrupted")) ended = "error: " + model_error;

@@ -3,3 +3,9 @@ cnnslam_test(test_app SOURCES test_cli_bad_input.cc test_cli_monocular.cc test_c
 if(TARGET test_app AND TARGET cnnslam_cli)
   add_dependencies(test_app cnnslam_cli)
 endif()
+# A map saved from one run and loaded by the next, on the 7-Scenes frames (skips without ../shared).
+if(TARGET cnnslam_cli AND EXISTS /usr/bin/python3)
+  add_test(NAME CliRun.MapSavedAndLoaded
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_map_reuse.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}/../shared)
+  set_tests_properties(CliRun.MapSavedAndLoaded PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endif()

@@ -54,6 +54,33 @@ KeyframeGraph::~KeyframeGraph() {
   if (worker_.joinable()) worker_.join();
 }
 
+void KeyframeGraph::loadMap(const std::vector<MapKeyframe>& keyframes) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  // The worker is idle before the first key-frame; it must stay so while the nodes go in.
+  done_.wait(lock, [&] { return queue_.empty() && !busy_; });
+  for (const MapKeyframe& m : keyframes) {
+    if (m.gray8.cols != camera_.width() || m.gray8.rows != camera_.height())
+      throw Error("map key-frame " + std::to_string(m.id) + ": its image is not at the processing resolution");
+    auto node = std::make_unique<Node>();
+    node->id = m.id;
+    node->timestamp_s = m.timestamp_s;
+    node->T_w_kf_odometry = m.T_w_kf;
+    node->depth_m = m.depth_m;
+    node->gray8 = m.gray8;
+    node->pyramid = std::make_unique<image::Pyramid>(camera_.width(), camera_.height(), levels_);
+    node->pyramid->build(node->gray8);
+    node->reference.build(*node->pyramid, camera_, m.depth_m, m.depth_var_m2, selection_);
+    const cv::Mat& feature_image = m.gray8_detail.empty() ? m.gray8 : m.gray8_detail;
+    if (!feature_camera_) feature_camera_ = camera_.scaled(feature_image.cols, feature_image.rows);
+    if (feature_image.cols != feature_camera_->width() || feature_image.rows != feature_camera_->height())
+      throw Error("map key-frame " + std::to_string(m.id) + ": its feature image differs in size from the others'");
+    loops_.add(m.id, loops_.extract(feature_image, m.depth_m, *feature_camera_));
+    graph_.addNode(m.id, geometry::Sim3::fromSE3(m.T_w_kf), true);  // the map's frame: held
+    odometry_poses_.emplace(m.id, m.T_w_kf);
+    nodes_[m.id] = std::move(node);
+  }
+}
+
 void KeyframeGraph::onFrame(const publish::FrameReport& r) {
   FrameRecord f;
   f.timestamp_s = r.timestamp_s;

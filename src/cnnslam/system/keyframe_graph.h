@@ -33,6 +33,7 @@
 #include "cnnslam/optimize/bundle_adjustment.h"
 #include "cnnslam/optimize/pose_graph.h"
 #include "cnnslam/publish/output_sink.h"
+#include "cnnslam/system/map_file.h"
 #include "cnnslam/tracking/direct_tracker.h"
 #include "cnnslam/tracking/reference_frame.h"
 
@@ -129,6 +130,9 @@ class KeyframeGraph : public publish::OutputSink {
   KeyframeGraph(const KeyframeGraph&) = delete;
   KeyframeGraph& operator=(const KeyframeGraph&) = delete;
 
+  // Before the first key-frame: a saved map's key-frames (map_file.h), fixed nodes of the graph (in the
+  // map's frame; depth in world units) that relocalised key-frames link to, and candidates for loops.
+  void loadMap(const std::vector<MapKeyframe>& keyframes);
   // Called from the frame thread.
   void onFrame(const publish::FrameReport& r) override;
   void onKeyframe(const publish::KeyframeReport& r) override;

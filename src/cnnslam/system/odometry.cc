@@ -1,5 +1,7 @@
 #include "cnnslam/system/odometry.h"
 
+#include "cnnslam/util/error.h"
+
 #include "cnnslam/depth/depth_warp.h"
 #include "cnnslam/depth/epipolar_stereo.h"
 
@@ -61,6 +63,30 @@ Odometry::Odometry(const camera::PinholeCamera& input_camera, OdometrySettings s
       current_(std::make_unique<image::Pyramid>(settings.width, settings.height, settings.pyramid_levels)),
       relocaliser_(settings.recovery.features),
       no_depth_(cv::Mat::zeros(1, 1, CV_32F)) {}
+
+void Odometry::loadMap(const std::vector<MapKeyframe>& keyframes) {
+  if (stats_.frames > 0) throw Error("a map is loaded before the first frame");
+  const camera::PinholeCamera& cam = undistorter_.output();
+  for (const MapKeyframe& m : keyframes) {
+    if (m.gray8.cols != cam.width() || m.gray8.rows != cam.height() || m.depth_m.size() != m.gray8.size())
+      throw Error("map key-frame " + std::to_string(m.id) + ": its images are not at the processing resolution");
+    auto kf = std::make_shared<Keyframe>();
+    kf->id = m.id;
+    kf->link = publish::ParentLink::Tracked;
+    kf->T_w_kf = m.T_w_kf;
+    kf->depth_m = m.depth_m.clone();
+    kf->depth_var_m2 = m.depth_var_m2.clone();
+    kf->timestamp_s = m.timestamp_s;
+    kf->frame_index = -1;  // not a frame of this run
+    image::Pyramid pyramid(cam.width(), cam.height(), settings_.pyramid_levels);
+    pyramid.build(m.gray8);
+    kf->reference.build(pyramid, cam, kf->depth_m, kf->depth_var_m2, settings_.selection);
+    if (settings_.recovery.relocalisation) relocaliser_.add(kf->id, relocaliser_.extract(m.gray8, kf->depth_m, cam));
+    keyframes_[kf->id] = kf;
+    next_keyframe_id_ = std::max(next_keyframe_id_, m.id + 1);
+    map_newest_id_ = std::max(map_newest_id_, m.id);
+  }
+}
 
 bool Odometry::makeKeyframe(const data::Frame& frame, const cv::Mat& image_proc, const geometry::SE3& T_w_c,
                             const NewKeyframe& how) {
@@ -206,6 +232,46 @@ void Odometry::refineKeyframe(const geometry::SE3& T_cur_kf) {
   }
 }
 
+void Odometry::startInMap(const data::Frame& frame, const geometry::SE3& T_w_pred, publish::FrameReport& report) {
+  // A loaded map: the camera is somewhere in it. Lost until relocalised; after the re-initialisation time
+  // a map of its own starts (loosely tied to the loaded one) and a later relocalisation joins them.
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto ms = [&] {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  };
+  image_proc_.copyTo(previous_image_);
+  if (relocalise(frame, report)) {
+    report.align_ms = ms();
+    have_last_ = true;
+    return;
+  }
+  report.align_ms = ms();
+  if (frames_since_tracked_ + 1 < settings_.recovery.reinit_after_frames) {
+    ++frames_since_tracked_;
+    report.failure = "not yet relocalised in the loaded map";
+    return;
+  }
+  NewKeyframe how;
+  how.parent_id = map_newest_id_;
+  how.link = publish::ParentLink::Reinitialised;
+  how.background = false;
+  if (!makeKeyframe(frame, image_proc_, T_w_pred, how)) {
+    report.failure = "no usable depth for a key-frame";
+    return;
+  }
+  spdlog::debug("frame {}: not relocalised in the loaded map; mapping on from key-frame {}", frame.index, active_->id);
+  ++stats_.reinitialisations;
+  report.reinitialised = true;
+  report.new_keyframe = true;
+  report.keyframe_id = active_->id;
+  report.failure = "not relocalised in the loaded map; re-initialised here";
+  T_w_last_ = T_w_pred;
+  T_last_prev_ = geometry::SE3();
+  have_last_ = true;
+  frames_since_tracked_ = 0;
+  last_tracked_timestamp_s_ = frame.timestamp_s;
+}
+
 publish::FrameReport Odometry::process(const data::Frame& frame) {
   const auto start = std::chrono::steady_clock::now();
   ++stats_.frames;
@@ -243,6 +309,10 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
   current_->build(image_proc_);
   report.pyramid_ms = ms_since(t0);
 
+  if (!active_ && map_newest_id_ >= 0) {
+    startInMap(frame, T_w_pred, report);
+    return finish(report);
+  }
   if (!active_) {
     t0 = Clock::now();
     const bool made = makeKeyframe(frame, image_proc_, T_w_pred, NewKeyframe{});

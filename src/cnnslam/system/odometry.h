@@ -17,6 +17,7 @@
 #include "cnnslam/tracking/direct_tracker.h"
 #include "cnnslam/tracking/keyframe_policy.h"
 #include "cnnslam/tracking/reference_frame.h"
+#include "cnnslam/system/map_file.h"
 
 namespace cnnslam::system {
 
@@ -159,6 +160,12 @@ class Odometry {
   // it at the first ground-truth pose, so that ATE without alignment measures drift alone.
   void setInitialPose(const geometry::SE3& T_w_c0) { T_w_initial_ = T_w_c0; }
 
+  // Before the first frame: the key-frames of a saved map (map_file.h; at the processing camera, depth in
+  // world units). The run then starts by relocalising in them instead of starting a map of its own; lost
+  // until it does, and after RecoverySettings' re-initialisation time it maps on (a loose edge to the map).
+  // Throws cnnslam::Error for maps of another size.
+  void loadMap(const std::vector<MapKeyframe>& keyframes);
+
   const OdometryStats& stats() const { return stats_; }
   const camera::PinholeCamera& processingCamera() const { return undistorter_.output(); }
   const camera::Undistorter& undistorter() const { return undistorter_; }
@@ -203,6 +210,8 @@ class Odometry {
                         const NewKeyframe& how);
   // The active key-frame from the motion hypotheses (RecoverySettings); the best failed result if none holds.
   tracking::TrackingResult trackHypotheses(const Keyframe& kf);
+  // The first frames in a loaded map: relocalised, lost, or (after the re-initialisation time) a new start.
+  [[gnu::noinline]] void startInMap(const data::Frame& frame, const geometry::SE3& T_w_pred, publish::FrameReport& report);
   // Looks the frame up among all key-frames; on success a key-frame is started at the found pose.
   bool relocalise(const data::Frame& frame, publish::FrameReport& report);
   // A key-frame leaves the recent ones: only what tracking and relocalisation need of it stays.
@@ -238,6 +247,7 @@ class Odometry {
   bool have_last_ = false;
   int frames_since_tracked_ = 0;                  // frames not tracked since the last tracked one
   int next_keyframe_id_ = 0;
+  int map_newest_id_ = -1;  // the newest key-frame of a loaded map (-1: none loaded)
   OdometryStats stats_;
 };
 

@@ -2,6 +2,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include <opencv2/imgproc.hpp>
+
 #include "cnnslam/cnn/depth_predictor.h"
 #include "cnnslam/cnn/model_card.h"
 #include "cnnslam/cnn/segmenter.h"
@@ -13,6 +15,7 @@
 #include "cnnslam/system/cnn_depth_source.h"
 #include "cnnslam/system/keyframe_graph.h"
 #include "cnnslam/system/keyframe_maps.h"
+#include "cnnslam/system/map_file.h"
 #include "cnnslam/system/model_builder.h"
 #include "cnnslam/util/error.h"
 #include "cnnslam/util/process_memory.h"
@@ -152,7 +155,62 @@ System::System(const camera::PinholeCamera& input_camera, SystemConfig config, S
   }
 }
 
+// Keeps each key-frame's final depth and images for saveMap().
+class System::MapRecorder : public publish::OutputSink {
+ public:
+  void onKeyframe(const publish::KeyframeReport& r) override {
+    if (!r.final || r.depth_m.empty() || r.image_bgr.empty()) return;
+    MapKeyframe& k = keyframes[r.id];
+    k.id = r.id;
+    k.timestamp_s = r.timestamp_s;
+    k.T_w_kf = r.T_w_kf;
+    k.depth_m = r.depth_m;  // the report's own copies
+    k.depth_var_m2 = r.depth_var_m2;
+    cv::cvtColor(r.image_bgr, k.gray8, cv::COLOR_BGR2GRAY);
+    k.gray8_detail = r.gray8_detail;
+  }
+  std::map<int, MapKeyframe> keyframes;
+};
+
 System::~System() = default;
+
+void System::loadMap(const std::filesystem::path& dir) {
+  if (started_) throw Error(dir, "a map is loaded before the first frame");
+  const SavedMap map = system::loadMap(dir);
+  checkMapCamera(dir, map, odometry_->processingCamera());
+  odometry_->loadMap(map.keyframes);
+  if (graph_) graph_->loadMap(map.keyframes);
+  spdlog::info("map {}: {} key-frames; relocalising in it", dir.string(), map.keyframes.size());
+}
+
+void System::recordMap() {
+  if (started_) throw Error("System::recordMap: before the first frame");
+  if (map_recorder_) return;
+  map_recorder_ = std::make_unique<MapRecorder>();
+  sinks_.add(map_recorder_.get());
+}
+
+void System::saveMap(const std::filesystem::path& dir) const {
+  if (!map_recorder_) throw Error(dir, "the run did not record its map (System::recordMap before the first frame)");
+  if (!finished_) throw Error(dir, "a map is saved after finish()");
+  SavedMap map;
+  map.camera = odometry_->processingCamera();
+  const std::map<int, geometry::Sim3> poses = keyframePoses();
+  for (const auto& [id, recorded] : map_recorder_->keyframes) {
+    const auto pose = poses.find(id);
+    if (pose == poses.end()) continue;
+    MapKeyframe k = recorded;
+    // The graph's pose; its scale goes into the depth, so the map is in one frame and one unit.
+    k.T_w_kf = pose->second.toSE3();
+    const double s = pose->second.scale();
+    k.depth_m = recorded.depth_m * s;
+    if (!recorded.depth_var_m2.empty()) k.depth_var_m2 = recorded.depth_var_m2 * (s * s);
+    map.keyframes.push_back(std::move(k));
+  }
+  if (map.keyframes.empty()) throw Error(dir, "the run made no key-frame to save");
+  system::saveMap(dir, map);
+  spdlog::info("map: {} key-frames written to {}", map.keyframes.size(), dir.string());
+}
 
 void System::addSink(publish::OutputSink* sink) {
   if (started_) throw Error("System::addSink: sinks are added before the first frame");

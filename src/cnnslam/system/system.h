@@ -97,6 +97,13 @@ class System {
   void addSink(publish::OutputSink* sink);
   // Where the first frame is placed in the world (default: the identity).
   void setInitialPose(const geometry::SE3& T_w_c0);
+  // Before the first frame: start in a saved map (map_file.h), relocalising in it; the run's poses are then
+  // in the map's frame. Throws cnnslam::Error for a map of another version or camera (naming the file).
+  void loadMap(const std::filesystem::path& dir);
+  // Before the first frame: keep what saveMap() needs of every key-frame (about 1 MB a key-frame).
+  void recordMap();
+  // After finish(): the run's key-frames as a map (their poses after the pose graph). Throws cnnslam::Error.
+  void saveMap(const std::filesystem::path& dir) const;
 
   // Tracks one frame; its report (pose, tracked or not, why). Throws cnnslam::Error for a background stage
   // that failed (the run should then finish()).
@@ -149,6 +156,8 @@ class System {
   std::unique_ptr<cnn::OnnxSegmenter> segmenter_;
   std::unique_ptr<KeyframeDepthSource> depth_source_;
   class RunLog;
+  class MapRecorder;
+  std::unique_ptr<MapRecorder> map_recorder_;
   publish::Recorder recorder_;
   std::unique_ptr<RunLog> run_log_;
   publish::SinkList sinks_;
