@@ -65,7 +65,7 @@ RunOutcome runPipeline(const RunArgs& args) {
   // The key-frames' maps are kept in memory only where there is something to evaluate them against.
   system::KeyframeMapOptions maps;
   maps.folder = out / "keyframes";
-  maps.keep_in_memory = args.config.depth_source != "sensor" && input.has_depth;
+  maps.keep = system::KeyframeMapOptions::Keep::ForEvaluation;
   // Creating the system loads the networks (and checks their cards) before anything is written.
   system::System slam(source->camera(), args.config, input, maps);
   if (!args.load_map.empty()) slam.loadMap(args.load_map);
@@ -212,7 +212,7 @@ RunOutcome runPipeline(const RunArgs& args) {
         }
         outcome.has_ate = true;
         eval::writeTrajectoryPlotSvg(out / "trajectory.svg", ev.ate.size() > 1 ? ev.ate[1] : ev.ate[0],
-                                     dataset->groundTruth(), "cnnslam " + slam.mode() + " vs ground truth");
+                                     ev.ground_truth, "cnnslam " + slam.mode() + " vs ground truth");
       }
     }
   } catch (const std::exception& e) {

@@ -15,22 +15,17 @@ import tempfile
 
 import numpy as np
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
+from script_checks import check, data_rows, failures, finish, skip  # noqa: E402
+
 BUILD, SHARED = sys.argv[1], sys.argv[2]
 CLI = os.path.join(BUILD, "app", "cnnslam")
 MAKER = os.path.join(BUILD, "bench", "robustness", "make_variant")
 SEQ = os.path.join(SHARED, "data", "7scenes-redkitchen-a")
-failures = []
-
-
-def check(ok, what):
-    print(("ok   " if ok else "FAIL ") + what)
-    if not ok:
-        failures.append(what)
 
 
 def positions(path):
-    rows = [l.split() for l in open(path) if l.strip() and not l.startswith("#")]
-    return np.array([[float(v) for v in r[:4]] for r in rows])
+    return np.array([[float(v) for v in r[:4]] for r in data_rows(path)])
 
 
 def gt_positions(folder, n):
@@ -60,8 +55,7 @@ def run(args):
 
 
 if not os.path.isdir(SEQ) or not os.path.exists(MAKER):
-    print(f"skip: {SEQ} (../shared) or {MAKER} is absent")
-    sys.exit(77)
+    skip(f"{SEQ} (../shared) or {MAKER} is absent")
 with tempfile.TemporaryDirectory(prefix="cnnslam_map_") as tmp:
     second = os.path.join(tmp, "frames300")
     subprocess.run([MAKER, SEQ, second, "--offset", "300", "--count", "300"], check=True, stdout=subprocess.DEVNULL)
@@ -100,5 +94,4 @@ with tempfile.TemporaryDirectory(prefix="cnnslam_map_") as tmp:
     errors = [l for l in (d.stdout + d.stderr).splitlines() if l.startswith("cnnslam: error:")]
     check(d.returncode == 1 and len(errors) == 1 and "version 99" in errors[0],
           "a map of another version is one clear error: " + (errors[0] if errors else d.stderr[-200:]))
-print("FAILED: " + "; ".join(failures) if failures else "all passed")
-sys.exit(1 if failures else 0)
+finish()

@@ -7,7 +7,7 @@
 2. With ../shared: the first 7-Scenes frames with the depth network, identical to `cnnslam run --sequential`
    (skipped, saying so, when ../shared is absent).
 3. Bad input: a wrong image shape and an unknown configuration key are cnnslam.Error, not a crash.
-Exit 0 on success, 77 when everything was skipped, 1 on a failure.
+Exit 0 on success, 1 on a failure (parts that need ../shared say they were skipped).
 """
 import math
 import os
@@ -20,29 +20,16 @@ import numpy as np
 
 import cnnslam
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
+from script_checks import check, data_rows, finish  # noqa: E402
+
 BUILD = sys.argv[1] if len(sys.argv) > 1 else "build"
 SHARED = sys.argv[2] if len(sys.argv) > 2 else os.path.join(os.path.dirname(__file__), "..", "..", "..", "shared")
 CLI = os.path.join(BUILD, "app", "cnnslam")
-failures = []
-
-
-def check(ok, what):
-    print(("ok   " if ok else "FAIL ") + what)
-    if not ok:
-        failures.append(what)
-
-
-def read_list(path):
-    rows = []
-    for line in open(path):
-        if line.startswith("#") or not line.strip():
-            continue
-        rows.append(line.split())
-    return rows
 
 
 def read_tum(path):
-    return np.array([[float(v) for v in r] for r in read_list(path)])
+    return np.array([[float(v) for v in r] for r in data_rows(path)])
 
 
 def pose_matrix(row):
@@ -77,8 +64,8 @@ def rendered(tmp):
     subprocess.run([CLI, "synth", "--quiet", "--frames", "60", "--width", "320", "--height", "240", "--seed", "2",
                     "--out", seq], check=True, stdout=subprocess.DEVNULL)
     camera = camera_yaml(os.path.join(seq, "camera.yaml"))
-    rgb = read_list(os.path.join(seq, "rgb.txt"))
-    depth = read_list(os.path.join(seq, "depth.txt"))
+    rgb = data_rows(os.path.join(seq, "rgb.txt"))
+    depth = data_rows(os.path.join(seq, "depth.txt"))
     gt = read_tum(os.path.join(seq, "groundtruth.txt"))
     slam = cnnslam.System(camera, config={"depth_source": "simulated"}, sequential=True, with_depth=True)
     check(slam.mode == "simulated", "the configuration's depth source is used")
@@ -164,5 +151,4 @@ with tempfile.TemporaryDirectory(prefix="cnnslam_python_") as tmp:
     rendered(tmp)
     seven_scenes(tmp)
     bad_input()
-print("FAILED: " + "; ".join(failures) if failures else "all passed")
-sys.exit(1 if failures else 0)
+finish()

@@ -19,16 +19,12 @@ import tempfile
 import time
 import urllib.request
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
+from script_checks import check, finish, skip  # noqa: E402
+
 BUILD = sys.argv[1] if len(sys.argv) > 1 else "build"
 CLI = os.path.join(BUILD, "app", "cnnslam")
 BROWSER = shutil.which("chromium-headless-shell") or shutil.which("chromium")
-failures = []
-
-
-def check(ok, what):
-    print(("ok   " if ok else "FAIL ") + what)
-    if not ok:
-        failures.append(what)
 
 
 def get(url, timeout=2.0):
@@ -110,13 +106,11 @@ def page(tmp, run_dir):
 
 
 if not BROWSER:
-    print("skip: no chromium-headless-shell or chromium (Debian: apt install chromium-headless-shell)")
-    sys.exit(77)
+    skip("no chromium-headless-shell or chromium (Debian: apt install chromium-headless-shell)")
 with tempfile.TemporaryDirectory(prefix="cnnslam_viewer_") as tmp:
     seq = os.path.join(tmp, "seq")
     subprocess.run([CLI, "synth", "--quiet", "--frames", "150", "--width", "320", "--height", "240", "--seed", "5",
                     "--out", seq], check=True, stdout=subprocess.DEVNULL)
     run_dir = live(tmp, seq)
     page(tmp, run_dir)
-print("FAILED: " + "; ".join(failures) if failures else "all passed")
-sys.exit(1 if failures else 0)
+finish()

@@ -4,9 +4,8 @@
 
 #include <cmath>
 #include <cstdlib>
-#include <fstream>
-#include <sstream>
 
+#include "cnnslam/util/atomic_file.h"
 #include "cnnslam/util/error.h"
 
 namespace cnnslam::cnn {
@@ -197,11 +196,7 @@ ModelCard parseModelCard(const std::string& yaml_text, const fs::path& card_path
 }
 
 ModelCard loadModelCard(const fs::path& card_file) {
-  std::ifstream in(card_file);
-  if (!in) throw Error(card_file, "model card does not exist or cannot be read");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parseModelCard(ss.str(), card_file);
+  return parseModelCard(util::readTextFile(card_file, "model card"), card_file);
 }
 
 std::filesystem::path resolveModelCardPath(const std::string& card) {

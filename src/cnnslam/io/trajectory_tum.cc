@@ -5,7 +5,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
 #include <sstream>
 
 #include "cnnslam/util/atomic_file.h"
@@ -49,13 +48,7 @@ data::Trajectory parseTrajectoryTum(const std::string& text, const std::string& 
 }
 
 data::Trajectory readTrajectoryTum(const fs::path& path) {
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) throw Error(path, "trajectory file does not exist");
-  std::ifstream in(path);
-  if (!in) throw Error(path, "cannot open trajectory file");
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return parseTrajectoryTum(buffer.str(), path.string());
+  return parseTrajectoryTum(util::readTextFile(path, "trajectory file"), path.string());
 }
 
 std::string formatTrajectoryTum(const data::Trajectory& trajectory, const std::string& header_comment) {

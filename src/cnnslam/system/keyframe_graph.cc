@@ -59,26 +59,44 @@ void KeyframeGraph::loadMap(const std::vector<MapKeyframe>& keyframes) {
   // The worker is idle before the first key-frame; it must stay so while the nodes go in.
   done_.wait(lock, [&] { return queue_.empty() && !busy_; });
   for (const MapKeyframe& m : keyframes) {
-    if (m.gray8.cols != camera_.width() || m.gray8.rows != camera_.height())
-      throw Error("map key-frame " + std::to_string(m.id) + ": its image is not at the processing resolution");
     auto node = std::make_unique<Node>();
     node->id = m.id;
     node->timestamp_s = m.timestamp_s;
     node->T_w_kf_odometry = m.T_w_kf;
     node->depth_m = m.depth_m;
     node->gray8 = m.gray8;
-    node->pyramid = std::make_unique<image::Pyramid>(camera_.width(), camera_.height(), levels_);
-    node->pyramid->build(node->gray8);
-    node->reference.build(*node->pyramid, camera_, m.depth_m, m.depth_var_m2, selection_);
-    const cv::Mat& feature_image = m.gray8_detail.empty() ? m.gray8 : m.gray8_detail;
-    if (!feature_camera_) feature_camera_ = camera_.scaled(feature_image.cols, feature_image.rows);
-    if (feature_image.cols != feature_camera_->width() || feature_image.rows != feature_camera_->height())
-      throw Error("map key-frame " + std::to_string(m.id) + ": its feature image differs in size from the others'");
-    loops_.add(m.id, loops_.extract(feature_image, m.depth_m, *feature_camera_));
+    try {
+      loops_.add(m.id, buildNode(*node, m.depth_var_m2, m.gray8_detail));
+    } catch (const Error& e) {
+      throw Error("map key-frame " + std::to_string(m.id) + ": " + e.what());
+    }
     graph_.addNode(m.id, geometry::Sim3::fromSE3(m.T_w_kf), true);  // the map's frame: held
     odometry_poses_.emplace(m.id, m.T_w_kf);
     nodes_[m.id] = std::move(node);
   }
+}
+
+loop::LoopDetector::Features KeyframeGraph::buildNode(Node& node, const cv::Mat& depth_var_m2,
+                                                      const cv::Mat& gray8_detail) {
+  if (node.gray8.cols != camera_.width() || node.gray8.rows != camera_.height() ||
+      node.depth_m.size() != node.gray8.size())
+    throw Error("its image is " + std::to_string(node.gray8.cols) + "x" + std::to_string(node.gray8.rows) +
+                " and its depth " + std::to_string(node.depth_m.cols) + "x" + std::to_string(node.depth_m.rows) +
+                "; the processing camera is " + std::to_string(camera_.width()) + "x" +
+                std::to_string(camera_.height()));
+  node.pyramid = std::make_unique<image::Pyramid>(camera_.width(), camera_.height(), levels_);
+  node.pyramid->build(node.gray8);
+  node.reference.build(*node.pyramid, camera_, node.depth_m, depth_var_m2, selection_);
+  // Features on the input-resolution image where there is one: at 320x240 the essential matrix's rotation
+  // is about 1 degree worse on 7-Scenes (2.5 against 1.5 degrees mean error between successive key-frames).
+  const cv::Mat& feature_image = gray8_detail.empty() ? node.gray8 : gray8_detail;
+  if (!feature_camera_) feature_camera_ = camera_.scaled(feature_image.cols, feature_image.rows);
+  if (feature_image.type() != CV_8UC1 || feature_image.cols != feature_camera_->width() ||
+      feature_image.rows != feature_camera_->height())
+    throw Error("its feature image is " + std::to_string(feature_image.cols) + "x" +
+                std::to_string(feature_image.rows) + " (8-bit grey expected), earlier ones " +
+                std::to_string(feature_camera_->width()) + "x" + std::to_string(feature_camera_->height()));
+  return loops_.extract(feature_image, node.depth_m, *feature_camera_);
 }
 
 void KeyframeGraph::onFrame(const publish::FrameReport& r) {
@@ -435,25 +453,7 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
   node->depth_m = r.depth_m;
   node->network_depth_m = r.network_depth_m;
   cv::cvtColor(r.image_bgr, node->gray8, cv::COLOR_BGR2GRAY);
-  if (node->gray8.cols != camera_.width() || node->gray8.rows != camera_.height() ||
-      r.depth_m.size() != node->gray8.size())
-    throw Error("its image is " + std::to_string(node->gray8.cols) + "x" + std::to_string(node->gray8.rows) +
-                " and its depth " + std::to_string(r.depth_m.cols) + "x" + std::to_string(r.depth_m.rows) +
-                "; the processing camera is " + std::to_string(camera_.width()) + "x" +
-                std::to_string(camera_.height()));
-  node->pyramid = std::make_unique<image::Pyramid>(camera_.width(), camera_.height(), levels_);
-  node->pyramid->build(node->gray8);
-  node->reference.build(*node->pyramid, camera_, r.depth_m, r.depth_var_m2, selection_);
-  // Features on the input-resolution image where there is one: at 320x240 the essential matrix's rotation
-  // is about 1 degree worse on 7-Scenes (2.5 against 1.5 degrees mean error between successive key-frames).
-  const cv::Mat& feature_image = r.gray8_detail.empty() ? node->gray8 : r.gray8_detail;
-  if (!feature_camera_) feature_camera_ = camera_.scaled(feature_image.cols, feature_image.rows);
-  if (feature_image.type() != CV_8UC1 || feature_image.cols != feature_camera_->width() ||
-      feature_image.rows != feature_camera_->height())
-    throw Error("its feature image is " + std::to_string(feature_image.cols) + "x" +
-                std::to_string(feature_image.rows) + " (8-bit grey expected), earlier ones " +
-                std::to_string(feature_camera_->width()) + "x" + std::to_string(feature_camera_->height()));
-  loop::LoopDetector::Features features = loops_.extract(feature_image, r.depth_m, *feature_camera_);
+  loop::LoopDetector::Features features = buildNode(*node, r.depth_var_m2, r.gray8_detail);
   matches_.clear();
 
   const auto existing = nodes_.find(r.id);

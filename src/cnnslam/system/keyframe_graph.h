@@ -175,6 +175,10 @@ class KeyframeGraph : public publish::OutputSink {
   };
   void run();
   void process(const publish::KeyframeReport& r);
+  // Checks a node's image and depth against the processing camera, builds its pyramid and tracking
+  // reference, and extracts its features (on `gray8_detail` where given, else its image). Throws
+  // cnnslam::Error for sizes it cannot use.
+  loop::LoopDetector::Features buildNode(Node& node, const cv::Mat& depth_var_m2, const cv::Mat& gray8_detail);
   // Median of (b's depth) / (a's point depth seen from b) over a's reference points: b's depth units per a's.
   double depthRatio(const Node& a, const Node& b, const geometry::SE3& T_b_a) const;
   // Direct alignment of `cur` against `ref` from T_cur_ref_init (ref's units); T_cur_ref when it converged.

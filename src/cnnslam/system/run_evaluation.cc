@@ -18,7 +18,8 @@ RunEvaluation evaluateRun(const System& system, io::Dataset& dataset) {
   RunEvaluation out;
   const data::Trajectory& trajectory = system.trajectory();
   if (!dataset.hasGroundTruth() || trajectory.size() < 3) return out;
-  const data::Trajectory gt = dataset.groundTruth();
+  out.ground_truth = dataset.groundTruth();
+  const data::Trajectory& gt = out.ground_truth;
   nlohmann::json& ev = out.eval;
   for (auto alignment : {eval::Alignment::None, eval::Alignment::SE3, eval::Alignment::Sim3}) {
     eval::AteOptions o;

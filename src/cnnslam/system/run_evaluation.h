@@ -19,6 +19,7 @@ struct RunEvaluation {
   nlohmann::json ate_rmse_m, ate_rmse_m_odometry;  // for run.json: alignment -> RMSE
   std::vector<eval::AteResult> ate;  // none, SE(3), Sim(3): those that could be computed
   std::string printed;         // the tables, for a terminal
+  data::Trajectory ground_truth;  // the dataset's, as read for the ATE (for plots)
   bool has_ate() const { return !ate.empty(); }
 };
 

@@ -127,7 +127,8 @@ System::System(const camera::PinholeCamera& input_camera, SystemConfig config, S
   sinks_.add(&recorder_);
   sinks_.add(run_log_.get());
   // Writing key-frame maps and fusing (and segmenting) key-frames into the model run off the frame thread.
-  keyframe_maps_ = std::make_unique<KeyframeMaps>(maps.folder, maps.depth_png_factor, maps.keep_in_memory);
+  const bool keep = maps.keep == KeyframeMapOptions::Keep::Always || (monocular() && input_.has_depth);
+  keyframe_maps_ = std::make_unique<KeyframeMaps>(maps.folder, maps.depth_png_factor, keep);
   keyframe_writer_ = std::make_unique<publish::AsyncSink>(*keyframe_maps_, "key-frame maps");
   sinks_.add(keyframe_writer_.get());
   odometry_ = std::make_unique<Odometry>(input_camera, settings, *depth_source_, sinks_);

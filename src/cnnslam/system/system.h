@@ -79,7 +79,9 @@ struct SystemInput {
 // files in `folder` ("" = none).
 struct KeyframeMapOptions {
   std::filesystem::path folder;
-  bool keep_in_memory = true;
+  // Kept in memory always, or only where evaluateRun() can use them: a monocular run on an input with depth
+  // (a long live run then does not grow).
+  enum class Keep { Always, ForEvaluation } keep = Keep::Always;
   double depth_png_factor = 5000.0;
 };
 

@@ -5,12 +5,11 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
-#include <fstream>
-#include <sstream>
 #include <utility>
 #include <variant>
 #include <vector>
 
+#include "cnnslam/util/atomic_file.h"
 #include "cnnslam/util/error.h"
 
 namespace cnnslam::system {
@@ -58,11 +57,10 @@ std::string typeName(const Field& f) {
 }
 
 // Flattens a YAML map into dotted keys; a key that is neither a group nor a setting is reported by the caller.
-void flatten(const YAML::Node& node, const std::string& prefix, std::vector<std::pair<std::string, YAML::Node>>& out,
-             const std::string& source) {
+void flatten(const YAML::Node& node, const std::string& prefix, std::vector<std::pair<std::string, YAML::Node>>& out) {
   for (const auto& kv : node) {
     const std::string key = prefix + kv.first.as<std::string>();
-    if (kv.second.IsMap()) flatten(kv.second, key + ".", out, source);
+    if (kv.second.IsMap()) flatten(kv.second, key + ".", out);
     else out.emplace_back(key, kv.second);
   }
 }
@@ -128,6 +126,20 @@ std::string knownKeys(std::vector<std::pair<std::string, Field>>& all) {
   for (const auto& [k, f] : all) s += (s.empty() ? "" : ", ") + k;
   return s;
 }
+// Sets each (dotted key, value) on a copy of `config`, which replaces it only when every key was known and
+// well typed: a bad key leaves the configuration as it was.
+template <typename Value, typename Set>
+void applyEntries(const std::vector<std::pair<std::string, Value>>& entries, SystemConfig& config,
+                  const std::string& source, Set set) {
+  SystemConfig updated = config;
+  auto all = fields(updated);
+  for (const auto& [key, value] : entries) {
+    Field* f = find(all, key);
+    if (!f) throw Error(source + ": unknown key '" + key + "' (known: " + knownKeys(all) + ")");
+    set(key, *f, value, source);
+  }
+  config = updated;
+}
 }  // namespace
 
 std::string configToYaml(const SystemConfig& config) {
@@ -190,15 +202,8 @@ void applyConfigYaml(const std::string& yaml_text, SystemConfig& config, const s
   if (root.IsNull()) return;  // an empty file: the defaults
   if (!root.IsMap()) throw Error(source + ": a configuration is a map of keys to values");
   std::vector<std::pair<std::string, YAML::Node>> entries;
-  flatten(root, "", entries, source);
-  SystemConfig updated = config;  // all or nothing: a bad key leaves the configuration as it was
-  auto all = fields(updated);
-  for (const auto& [key, value] : entries) {
-    Field* f = find(all, key);
-    if (!f) throw Error(source + ": unknown key '" + key + "' (known: " + knownKeys(all) + ")");
-    setFromYaml(key, *f, value, source);
-  }
-  config = updated;
+  flatten(root, "", entries);
+  applyEntries(entries, config, source, setFromYaml);
 }
 
 void applyConfigJson(const nlohmann::json& j, SystemConfig& config, const std::string& source) {
@@ -206,24 +211,11 @@ void applyConfigJson(const nlohmann::json& j, SystemConfig& config, const std::s
   if (!j.is_object()) throw Error(source + ": a configuration is a map of keys to values");
   std::vector<std::pair<std::string, nlohmann::json>> entries;
   flattenJson(j, "", entries);
-  SystemConfig updated = config;
-  auto all = fields(updated);
-  for (const auto& [key, value] : entries) {
-    Field* f = find(all, key);
-    if (!f) throw Error(source + ": unknown key '" + key + "' (known: " + knownKeys(all) + ")");
-    setFromJson(key, *f, value, source);
-  }
-  config = updated;
+  applyEntries(entries, config, source, setFromJson);
 }
 
 void loadConfigYaml(const fs::path& path, SystemConfig& config) {
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) throw Error(path, "configuration file does not exist");
-  std::ifstream in(path);
-  if (!in) throw Error(path, "cannot read the configuration file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  applyConfigYaml(ss.str(), config, path.string());
+  applyConfigYaml(util::readTextFile(path, "configuration file"), config, path.string());
 }
 
 }  // namespace cnnslam::system

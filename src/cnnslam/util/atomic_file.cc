@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <fstream>
+#include <iterator>
 #include <vector>
 
 #include <opencv2/imgcodecs.hpp>
@@ -88,6 +89,14 @@ void writeImageAtomic(const fs::path& path, const cv::Mat& image) {
     throw Error(path, "cannot write image (unsupported format for this image type, or folder not writable)");
   }
   commit(tmp, path);
+}
+
+std::string readTextFile(const fs::path& path, const std::string& what) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw Error(path, what + " does not exist");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path, "cannot read the " + what);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
 void requireDirectory(const fs::path& dir, const std::string& what) {

@@ -17,6 +17,10 @@ void writeTextAtomic(const std::filesystem::path& path, const std::string& text)
 // cv::imwrite through a temporary file (same extension, so the encoder is chosen by it).
 void writeImageAtomic(const std::filesystem::path& path, const cv::Mat& image);
 
+// The whole of a file, as text. Throws cnnslam::Error "<path>: <what> does not exist" (or "cannot read the
+// <what>").
+std::string readTextFile(const std::filesystem::path& path, const std::string& what);
+
 // Throws cnnslam::Error unless `dir` exists and is a directory.
 void requireDirectory(const std::filesystem::path& dir, const std::string& what = "output folder");
 

@@ -3,9 +3,8 @@
 #include <httplib.h>
 #include <spdlog/spdlog.h>
 
-#include <fstream>
-#include <sstream>
 
+#include "cnnslam/util/atomic_file.h"
 #include "cnnslam/util/error.h"
 
 namespace cnnslam::viewer {
@@ -13,11 +12,10 @@ namespace fs = std::filesystem;
 
 namespace {
 std::string readFile(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) throw Error(p, "not found (the viewer serves three.js from Debian's libjs-three: apt install libjs-three)");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  std::error_code ec;
+  if (!fs::is_regular_file(p, ec))
+    throw Error(p, "not found (the viewer serves three.js from Debian's libjs-three: apt install libjs-three)");
+  return util::readTextFile(p, "three.js file");
 }
 }  // namespace
 
