@@ -160,21 +160,44 @@ TEST(Odometry, RecoversAgainstAnOlderKeyframe) {
 }
 
 TEST(Odometry, ARecoveryFurtherThanTheCameraCanHaveMovedIsRefused) {
-  // The jump back of the test above, with a camera that may move only 0.1 mm per frame: re-tracking
-  // against the first key-frame converges, but on a place too far from the last pose to be believed.
+  // The jump back of the test above, with a camera that may move only 3% of the scene depth per frame
+  // (several times what this one does): re-tracking against the first key-frame converges, but on a place
+  // too far from the last pose to be believed.
   auto o = smallSequence(synth::MotionKind::Handheld, 40, 11);
   auto frames = renderSequence(o);
+  const size_t n = frames.size();
   appendRepeat(frames, 2, 20);
   system::OdometrySettings settings;
-  settings.recovery_max_translation_per_frame = 1e-4;
+  settings.max_translation_per_frame = 0.005;
   // The gate of re-tracking against recent key-frames alone: relocalisation (which has its own, geometric
   // check) and re-initialisation off.
   settings.recovery.relocalisation = false;
   settings.recovery.reinit_after_s = 1e9;
   settings.recovery.reinit_after_frames = 1 << 30;
   const auto run = runOdometry(frames, synth::synthCamera(o), settings);
-  EXPECT_EQ(run->stats.recoveries, 0);
-  EXPECT_GE(run->stats.lost_frames, 10);
+  for (size_t i = 0; i < n; ++i) EXPECT_TRUE(run->rec.frames[i].tracked) << "the camera's own motion is believed: " << i;
+  // The first frames after the jump are refused (the same test without the bound recovers at once, above);
+  // lost for longer, the camera can have gone further, and a recovery is believed again.
+  for (size_t i = n; i < n + 8; ++i) EXPECT_FALSE(run->rec.frames[i].tracked) << i;
+  EXPECT_GE(run->stats.lost_frames, 8);
+  EXPECT_LE(run->stats.recoveries, 1);
+}
+
+TEST(Odometry, APoseFurtherThanTheCameraCanHaveMovedIsNotTracked) {
+  // Every frame is checked against the last tracked pose, not only recoveries: with a camera allowed to
+  // move less than it does, frames are refused as implausible (and the run goes on, re-initialising).
+  auto o = smallSequence(synth::MotionKind::Handheld, 40, 11);
+  const auto frames = renderSequence(o);
+  system::OdometrySettings settings;
+  settings.max_translation_per_frame = 1e-5;
+  settings.max_rotation_deg_per_frame = 1e-3;
+  settings.recovery.relocalisation = false;
+  const auto run = runOdometry(frames, synth::synthCamera(o), settings);
+  EXPECT_GE(run->stats.lost_frames, 20);
+  int implausible = 0;
+  for (const auto& f : run->rec.frames) implausible += f.failure == "implausible motion";
+  EXPECT_GE(implausible, 10);
+  EXPECT_GE(run->stats.reinitialisations, 1);
 }
 
 // The jump back above with no recent key-frames kept: the frame is found again among all key-frames by its

@@ -355,7 +355,10 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
     report.keyframe_ms = ms_since(t0);
   }
   auto attempt = [&](const Keyframe& kf, const geometry::SE3& T_w_init) {
-    return tracker_.track(kf.reference, *current_, T_w_init.inverse() * kf.T_w_kf, a_last_, b_last_, typical_rms_);
+    tracking::TrackingResult r =
+        tracker_.track(kf.reference, *current_, T_w_init.inverse() * kf.T_w_kf, a_last_, b_last_, typical_rms_);
+    believe(kf, r, frame.index);
+    return r;
   };
   t0 = Clock::now();
   tracking::TrackingResult result = attempt(*active_, T_w_pred);
@@ -390,17 +393,6 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
       tracking::TrackingResult r = attempt(*kf, T_w_last_);
       if (!r.ok) r = attempt(*kf, kf->T_w_kf);
       if (r.ok) {
-        // Converged, but possibly on the wrong place: not further than the camera can have moved.
-        const geometry::SE3 T_last_c = T_w_last_.inverse() * (kf->T_w_kf * r.T_cur_ref.inverse());
-        const double frames = frames_since_tracked_ + 1.0;
-        const double moved = T_last_c.translation().norm() / std::max(1e-6, kf->reference.meanDepth());
-        const double turned = T_last_c.so3().log().norm() * 180.0 / 3.14159265358979323846;
-        if (moved > settings_.recovery_max_translation_per_frame * frames ||
-            turned > settings_.recovery_max_rotation_deg_per_frame * frames) {
-          spdlog::debug("frame {}: re-tracking against key-frame {} moved {:.2f} mean depths and {:.1f} deg from the "
-                        "last pose in {} frame(s); not believed", frame.index, kf->id, moved, turned, frames);
-          continue;
-        }
         spdlog::debug("frame {}: recovered against key-frame {}", frame.index, kf->id);
         // The failed key-frame stays available for later recoveries, in the recovered one's place.
         reportKeyframe(*active_, true);
@@ -499,6 +491,23 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
   return finish(report);
 }
 
+void Odometry::believe(const Keyframe& kf, tracking::TrackingResult& r, int frame_index) const {
+  // Converged, but possibly on the wrong place (a wrong depth map or repeated structure can fit the image
+  // elsewhere with a low residual): not further than the camera can have moved since its last tracked pose.
+  if (!r.ok) return;
+  const geometry::SE3 T_last_c = T_w_last_.inverse() * (kf.T_w_kf * r.T_cur_ref.inverse());
+  const double frames = frames_since_tracked_ + 1.0;
+  const double moved = T_last_c.translation().norm() / std::max(1e-6, kf.reference.meanDepth());
+  const double turned = T_last_c.so3().log().norm() * 180.0 / 3.14159265358979323846;
+  if (moved <= settings_.max_translation_per_frame * frames && turned <= settings_.max_rotation_deg_per_frame * frames)
+    return;
+  if (frame_index >= 0)
+    spdlog::debug("frame {}: tracking against key-frame {} moved {:.2f} mean depths and {:.1f} deg from the last "
+                  "pose in {} frame(s); not believed", frame_index, kf.id, moved, turned, frames);
+  r.ok = false;
+  r.failure = "implausible motion";
+}
+
 tracking::TrackingResult Odometry::trackHypotheses(const Keyframe& kf) {
   const tracking::ReferenceFrame& ref = kf.reference;
   const int coarsest = std::min(ref.numLevels(), current_->numLevels()) - 1;
@@ -534,6 +543,7 @@ tracking::TrackingResult Odometry::trackHypotheses(const Keyframe& kf) {
     const tracking::TrackingResult& c = scored[static_cast<size_t>(i)].coarse;
     tracking::TrackingResult r =
         tracker_.track(ref, *current_, c.T_cur_ref, c.brightness_a, c.brightness_b, typical_rms_);
+    believe(kf, r, -1);
     if (r.ok) return r;
     if (i == 0 || r.usable_share > best.usable_share) best = r;
   }

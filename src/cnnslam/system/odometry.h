@@ -114,12 +114,13 @@ struct OdometrySettings {
   tracking::TrackerSettings tracker;
   tracking::KeyframePolicy keyframes;
   int recovery_keyframes = 5;      // older key-frames kept at full resolution for re-tracking after a failure
-  // A recovery is believed only if the camera moved at most this far from its last tracked pose, per frame
-  // since then: translation relative to the key-frame's mean depth, and rotation. A hand-held camera at
-  // 30 Hz moves a few centimetres per frame; on 7-Scenes a recovery 2.5 mean depths away in one frame
-  // (converged on the wrong place) sent the rest of the run off by metres.
-  double recovery_max_translation_per_frame = 0.1;
-  double recovery_max_rotation_deg_per_frame = 10.0;
+  // A tracked pose (and a recovery) is believed only if the camera moved at most this far from its last
+  // tracked pose, per frame since then: translation relative to the key-frame's mean depth, and rotation.
+  // A hand-held camera at 30 Hz moves a few centimetres per frame (7-Scenes: 0.005 mean depths, 0.015 at
+  // stride 3); a recovery 2.5 mean depths away in one frame, or a frame that converged 0.9 mean depths from
+  // the last after a bad recovery (reversed 7-Scenes), sent the rest of the run off by metres.
+  double max_translation_per_frame = 0.1;
+  double max_rotation_deg_per_frame = 10.0;
   RecoverySettings recovery;
   RefinementSettings refinement;
   // Run a slow depth source (a network) in the background while frames are tracked against the active
@@ -208,6 +209,9 @@ class Odometry {
   bool completeKeyframe(const data::Frame& frame, const cv::Mat& image_proc, const geometry::SE3& T_w_c,
                         std::unique_ptr<image::Pyramid> pyramid, KeyframeDepthSource::Prediction prediction,
                         const NewKeyframe& how);
+  // Clears r.ok where the pose is further from the last tracked one than the camera can have moved
+  // (frame_index >= 0: says so in the debug log).
+  void believe(const Keyframe& kf, tracking::TrackingResult& r, int frame_index) const;
   // The active key-frame from the motion hypotheses (RecoverySettings); the best failed result if none holds.
   tracking::TrackingResult trackHypotheses(const Keyframe& kf);
   // The first frames in a loaded map: relocalised, lost, or (after the re-initialisation time) a new start.
