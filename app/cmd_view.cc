@@ -1,8 +1,6 @@
 // `cnnslam view`: a finished run in the browser (`--serve PORT RUN_DIR`), or a headless picture of a model
 // file (`--ply map.ply --out shot.png`).
-#include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <thread>
 
@@ -10,16 +8,12 @@
 #include "cnnslam/map/render_points.h"
 #include "cnnslam/util/atomic_file.h"
 #include "cnnslam/util/error.h"
+#include "cnnslam/util/stop_signals.h"
 #include "cnnslam/viewer/viewer_state.h"
 #include "cnnslam/viewer/web_server.h"
 #include "commands.h"
 
 namespace cnnslam::app {
-namespace {
-std::atomic<bool> g_stop{false};
-void onSignal(int) { g_stop = true; }
-}  // namespace
-
 void registerView(CLI::App& root) {
   auto* cmd = root.add_subcommand("view", "Show a finished run in the browser (--serve PORT RUN_DIR), or render a "
                                           "model (map.ply, map_semantic.ply) to a PNG, headless (--ply, --out)");
@@ -48,12 +42,8 @@ void registerView(CLI::App& root) {
       viewer::WebServer server(*state, args->address, args->port);
       std::printf("cnnslam view: %s at %s (Ctrl-C stops)\n", args->run_dir.c_str(), server.url().c_str());
       std::fflush(stdout);
-      g_stop = false;
-      auto previous_int = std::signal(SIGINT, onSignal);
-      auto previous_term = std::signal(SIGTERM, onSignal);
-      while (!g_stop) std::this_thread::sleep_for(std::chrono::milliseconds(100));
-      std::signal(SIGINT, previous_int);
-      std::signal(SIGTERM, previous_term);
+      const util::StopSignals stop("cnnslam view: stopping");  // Ctrl-C, SIGTERM or SIGHUP
+      while (!util::StopSignals::requested()) std::this_thread::sleep_for(std::chrono::milliseconds(100));
       return;
     }
     if (args->ply.empty() || args->out.empty())

@@ -1,7 +1,6 @@
 // cnnslam: real-time dense monocular SLAM with learned depth. One program, several subcommands.
 #include <spdlog/spdlog.h>
 
-#include <csignal>
 #include <cstdio>
 #include <exception>
 #include <string>

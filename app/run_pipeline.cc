@@ -5,15 +5,15 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
-#include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <nlohmann/json.hpp>
 
 #include "cnnslam/eval/plot_svg.h"
 #include "cnnslam/io/frame_source.h"
+#include "cnnslam/io/live_trajectory.h"
 #include "cnnslam/io/trajectory_tum.h"
 #include "cnnslam/io/video_source.h"
 #include "cnnslam/system/model_builder.h"
@@ -22,6 +22,7 @@
 #include "cnnslam/util/atomic_file.h"
 #include "cnnslam/util/error.h"
 #include "cnnslam/util/process_memory.h"
+#include "cnnslam/util/stop_signals.h"
 #include "cnnslam/viewer/viewer_state.h"
 #include "cnnslam/viewer/web_server.h"
 #include "progress.h"
@@ -30,11 +31,15 @@ namespace cnnslam::app {
 namespace fs = std::filesystem;
 
 namespace {
-std::atomic<bool> g_interrupted{false};
-void onSigint(int) { g_interrupted = true; }
+// The run did what it could with its input (finished, or stopped by a signal), as opposed to an error or
+// a failure; run.json's "ended" says which.
+bool fine(const std::string& ended) { return ended == "completed" || ended.rfind("interrupted", 0) == 0; }
 }  // namespace
 
 RunOutcome runPipeline(const RunArgs& args) {
+  // From here to the last file: a signal stops the run the same way whatever it is doing.
+  const util::StopSignals stop_signals;
+  spdlog::debug("run: SIGINT, SIGTERM and SIGHUP stop the run from here on, writing its outputs");
   const fs::path out(args.out);
   {
     // Check the output folder's parent first, create the folder only once the input has opened.
@@ -76,7 +81,24 @@ RunOutcome runPipeline(const RunArgs& args) {
     std::error_code ec;
     fs::create_directories(out, ec);
     if (!fs::is_directory(out, ec)) throw Error(out, "cannot create the output folder");
+    if (const int n = util::removeTempFiles(out))
+      spdlog::info("{}: removed {} temporary file(s) an earlier run left (killed, or a full disk)", out.string(), n);
   }
+  // Written as the run goes, so that a hard kill leaves the poses so far and a run.json that says so; the
+  // run's final files replace them.
+  io::LiveTrajectoryWriter live_trajectory(out / "trajectory.txt",
+                                           "cnnslam trajectory, written as the run goes (the odometry's; the run "
+                                           "did not finish: see run.json)");
+  slam.addSink(&live_trajectory);
+  const auto write_running = [&] {
+    const auto& st = slam.stats();
+    const nlohmann::json running = {
+        {"ended", "running"},
+        {"input", source->describe()},
+        {"counts", {{"frames", st.frames}, {"keyframes", st.keyframes}, {"lost_frames", st.lost_frames}}}};
+    util::writeTextAtomic(out / "run.json", running.dump(2) + "\n");
+  };
+  write_running();
   spdlog::info("input: {}", source->describe());
   // The browser viewer: a sink of the system's, served from a thread of its own while the run goes.
   std::unique_ptr<viewer::ViewerState> view;
@@ -96,60 +118,88 @@ RunOutcome runPipeline(const RunArgs& args) {
     slam.setInitialPose(*first.T_w_c_gt);
   }
 
-  g_interrupted = false;
-  auto previous = std::signal(SIGINT, onSigint);
   const size_t total = dataset ? dataset->size() : 0;
   Progress progress(total, !args.no_progress && ::isatty(STDERR_FILENO));
   const auto start = std::chrono::steady_clock::now();
   const double cpu_start_s = util::processCpuSeconds();
   std::string ended = "completed";
   bool failed = false;
+  auto last_running = start;
   try {
-    while (!g_interrupted) {
+    while (!util::StopSignals::requested()) {
       if (args.max_frames >= 0 && slam.stats().frames >= args.max_frames) break;
       std::optional<data::Frame> frame = source->next();
       if (!frame) break;
       if (view) view->setCurrentImage(frame->image_bgr);
       slam.track(*frame);
       progress.update(static_cast<size_t>(slam.stats().frames), slam.stats().keyframes, slam.stats().lost_frames);
+      if (std::chrono::steady_clock::now() - last_running > std::chrono::seconds(5)) {
+        write_running();
+        last_running = std::chrono::steady_clock::now();
+      }
     }
-    if (g_interrupted) ended = "interrupted";
   } catch (const std::exception& e) {
     // Keep what was gathered: the files below are still written, and run.json says how the run ended.
     ended = std::string("error: ") + e.what();
     spdlog::error("{}", e.what());
     failed = true;
   }
-  std::signal(SIGINT, previous);
   const std::string finish_error = slam.finish(failed);
   if (!finish_error.empty() && !failed) ended = "error: " + finish_error;
+  // A stop asked for at any time before the files (while the networks loaded, or during finish()).
+  if (!failed && ended == "completed" && util::StopSignals::requested())
+    ended = std::string("interrupted (") + util::StopSignals::name(util::StopSignals::signal()) + ")";
+  {
+    // Honest endings: a run that tracked nothing, or lost most of its frames, did not work.
+    const auto& st = slam.stats();
+    const bool stopped = ended.rfind("interrupted", 0) == 0;
+    if (ended == "completed" && st.frames == 0) ended = "failed: the input gave no frames";
+    else if ((ended == "completed" || stopped) && st.frames > 0 && 2 * st.lost_frames > st.frames)
+      ended = "failed: " + std::to_string(st.lost_frames) + " of " + std::to_string(st.frames) +
+              " frames lost (the log says why for each)";
+  }
+  const std::string live_error = live_trajectory.close();
+  if (!live_error.empty()) spdlog::warn("{}", live_error);
   progress.finish();
   if (view) view->setStatus(ended);
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const double cpu_s = util::processCpuSeconds() - cpu_start_s;
 
-  io::writeTrajectoryTum(out / "trajectory.txt", slam.trajectory(),
-                         slam.graphUsed() ? "cnnslam trajectory, every frame, after the pose graph"
-                                          : "cnnslam trajectory, every frame (the odometry's)");
-  if (slam.hasGraph())
-    io::writeTrajectoryTum(out / "trajectory_odometry.txt", slam.odometryTrajectory(),
-                           "cnnslam odometry trajectory, every frame, before the pose graph");
-  io::writeTrajectoryTum(out / "keyframes.txt", slam.keyframeTrajectory(), "cnnslam key-frame poses");
-  if (!args.save_map.empty()) {
+  // Each output on its own: one that cannot be written (a full disk) is reported, the others are still
+  // tried, and only what was written is listed at the end.
+  std::vector<std::string> written;
+  const auto output = [&](const std::string& name, const std::function<void()>& write) {
     try {
-      slam.saveMap(args.save_map);
+      write();
+      written.push_back(name);
     } catch (const std::exception& e) {
       spdlog::error("{}", e.what());
-      if (ended == "completed" || ended == "interrupted") ended = std::string("error: ") + e.what();
+      if (fine(ended)) ended = std::string("error: ") + e.what();
     }
-  }
+  };
+  output("trajectory.txt", [&] {
+    io::writeTrajectoryTum(out / "trajectory.txt", slam.trajectory(),
+                           slam.graphUsed() ? "cnnslam trajectory, every frame, after the pose graph"
+                                            : "cnnslam trajectory, every frame (the odometry's)");
+  });
+  if (slam.hasGraph())
+    output("trajectory_odometry.txt", [&] {
+      io::writeTrajectoryTum(out / "trajectory_odometry.txt", slam.odometryTrajectory(),
+                             "cnnslam odometry trajectory, every frame, before the pose graph");
+    });
+  output("keyframes.txt",
+         [&] { io::writeTrajectoryTum(out / "keyframes.txt", slam.keyframeTrajectory(), "cnnslam key-frame poses"); });
+  written.push_back("keyframes/");  // written as the run went
+  if (!args.save_map.empty()) output(args.save_map + "/", [&] { slam.saveMap(args.save_map); });
 
   const std::string model_error = slam.buildModel();
-  if (!model_error.empty() && (ended == "completed" || ended == "interrupted")) ended = "error: " + model_error;
+  if (!model_error.empty() && fine(ended)) ended = "error: " + model_error;
   nlohmann::json run = slam.report();
   try {
     if (run.contains("global_model")) {
       slam.model().write(out);
+      written.push_back("map.ply");
+      if (run["global_model"].contains("semantic")) written.push_back("map_semantic.ply");
       const nlohmann::json& m = run["global_model"];
       std::printf("  global model: %zu points from %d key-frames (%zu seen by several)", m["points"].get<size_t>(),
                   m["keyframes"].get<int>(), m["multi_view_points"].get<size_t>());
@@ -160,7 +210,7 @@ RunOutcome runPipeline(const RunArgs& args) {
     }
   } catch (const std::exception& e) {
     spdlog::error("global model: {}", e.what());
-    if (ended == "completed" || ended == "interrupted") ended = std::string("error: ") + e.what();
+    if (fine(ended)) ended = std::string("error: ") + e.what();
   }
   const auto& stats = slam.stats();
   run["input"] = source->describe();
@@ -196,14 +246,13 @@ RunOutcome runPipeline(const RunArgs& args) {
               stages["keyframe"]["total_s"].get<double>(), stages["pyramid"]["total_s"].get<double>(),
               stages["preprocess"]["total_s"].get<double>());
 
-  bool wrote_eval = false;
   try {
     if (dataset) {
       const system::RunEvaluation ev = system::evaluateRun(slam, *dataset);
       if (ev.has_ate()) {
         std::printf("%s", ev.printed.c_str());
         util::writeTextAtomic(out / "eval.json", ev.eval.dump(2) + "\n");
-        wrote_eval = true;
+        written.push_back("eval.json");
         run["ate_rmse_m"] = ev.ate_rmse_m;
         if (!ev.ate_rmse_m_odometry.is_null()) run["ate_rmse_m_odometry"] = ev.ate_rmse_m_odometry;
         for (const auto& r : ev.ate) {
@@ -213,6 +262,7 @@ RunOutcome runPipeline(const RunArgs& args) {
         outcome.has_ate = true;
         eval::writeTrajectoryPlotSvg(out / "trajectory.svg", ev.ate.size() > 1 ? ev.ate[1] : ev.ate[0],
                                      ev.ground_truth, "cnnslam " + slam.mode() + " vs ground truth");
+        written.push_back("trajectory.svg");
       }
     }
   } catch (const std::exception& e) {
@@ -220,12 +270,14 @@ RunOutcome runPipeline(const RunArgs& args) {
     spdlog::error("evaluation: {}", e.what());
     run["evaluation_error"] = e.what();
   }
-  util::writeTextAtomic(out / "run.json", run.dump(2) + "\n");
-  std::printf("  wrote %s/{trajectory.txt%s, keyframes.txt, keyframes/, map.ply%s, run.json%s}\n", out.string().c_str(),
-              slam.hasGraph() ? ", trajectory_odometry.txt" : "",
-              run.contains("global_model") && run["global_model"].contains("semantic") ? ", map_semantic.ply" : "",
-              wrote_eval ? ", eval.json, trajectory.svg" : "");
-  if (ended != "completed" && ended != "interrupted") throw Error("run ended early: " + ended.substr(7));
+  output("run.json", [&] { util::writeTextAtomic(out / "run.json", run.dump(2) + "\n"); });
+  std::string list;
+  for (const std::string& name : written) {
+    if (!list.empty()) list += ", ";
+    list += name;
+  }
+  std::printf("  wrote %s/{%s}\n", out.string().c_str(), list.c_str());
+  if (!fine(ended)) throw Error("run " + ended);
   return outcome;
 }
 

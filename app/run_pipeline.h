@@ -24,7 +24,7 @@ struct RunOutcome {
   double fps = 0;
   bool has_ate = false;
   double ate_se3_rmse_m = 0, ate_sim3_rmse_m = 0;
-  std::string ended;  // "completed", "interrupted" or "error: ..."
+  std::string ended;  // "completed", "interrupted (SIGINT)" (or SIGTERM, SIGHUP), "failed: ..." or "error: ..."
 };
 
 // Throws cnnslam::Error on bad input before the run starts; an error during the run is reported in

@@ -9,3 +9,9 @@ if(TARGET cnnslam_cli AND EXISTS /usr/bin/python3)
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_map_reuse.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}/../shared)
   set_tests_properties(CliRun.MapSavedAndLoaded PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 endif()
+# Signals at every phase of a run, and what SIGKILL leaves (a rendered sequence: needs no data).
+if(TARGET cnnslam_cli AND EXISTS /usr/bin/python3)
+  add_test(NAME CliRun.SignalsAtEveryPhase
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_signals.py ${PROJECT_BINARY_DIR})
+  set_tests_properties(CliRun.SignalsAtEveryPhase PROPERTIES TIMEOUT 300)
+endif()

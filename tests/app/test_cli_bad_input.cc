@@ -548,7 +548,7 @@ TEST(CliRun, InterruptWritesEverythingGatheredSoFar) {
                                 "' --out '" + (dir / "out").string() + "' </dev/null");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto run = nlohmann::json::parse(std::ifstream(dir / "out" / "run.json"));
-  EXPECT_EQ(run["ended"], "interrupted");
+  EXPECT_EQ(run["ended"], "interrupted (SIGINT)");
   const int frames = run["counts"]["frames"];
   EXPECT_GT(frames, 0);
   EXPECT_LT(frames, 600);

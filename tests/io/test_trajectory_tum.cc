@@ -2,6 +2,7 @@
 
 #include <fstream>
 
+#include "cnnslam/io/live_trajectory.h"
 #include "cnnslam/io/trajectory_tum.h"
 #include "cnnslam/util/error.h"
 #include "test_support.h"
@@ -57,3 +58,28 @@ TEST(TrajectoryTum, BadInputNamesFileAndLine) {
   EXPECT_THROW(io::readTrajectoryTum(dir / "missing.txt"), Error);
   EXPECT_THROW(io::writeTrajectoryTum(dir / "nope" / "t.txt", {}), Error);
 }
+
+namespace cnnslam {
+TEST(LiveTrajectory, WholeLinesAsTheRunGoesThenReadableAsTum) {
+  test::TempDir dir;
+  const auto path = dir / "trajectory.txt";
+  io::LiveTrajectoryWriter writer(path, "written as the run goes", /*flush_every_s=*/1e9);
+  publish::FrameReport r;
+  for (int i = 0; i < 5; ++i) {
+    r.timestamp_s = 0.1 * i;
+    r.T_w_c = geometry::SE3(geometry::SO3::exp(Eigen::Vector3d(0.01 * i, 0, 0)), Eigen::Vector3d(i, 2, 3));
+    writer.onFrame(r);
+  }
+  r.timestamp_s = 0.4;  // a repeated timestamp is left out (TUM files are strictly increasing)
+  writer.onFrame(r);
+  // Nothing but the header before a flush; a key-frame flushes.
+  EXPECT_TRUE(io::readTrajectoryTum(path).empty());
+  writer.onKeyframe(publish::KeyframeReport{});
+  const data::Trajectory t = io::readTrajectoryTum(path);
+  ASSERT_EQ(t.size(), 5u);
+  EXPECT_NEAR(t[3].T_w_c.translation().x(), 3.0, 1e-9);
+  EXPECT_EQ(writer.close(), "");
+  writer.onFrame(r);  // after close: ignored
+  EXPECT_EQ(io::readTrajectoryTum(path).size(), 5u);
+}
+}  // namespace cnnslam

@@ -80,3 +80,44 @@ TEST(AtomicFile, ImagesKeepTheirEncoderByExtension) {
   EXPECT_THROW(util::writeImageAtomic(dir / "x" / "d.png", img), Error);
   EXPECT_THROW(util::writeImageAtomic(dir / "e.png", cv::Mat()), Error);
 }
+
+TEST(AtomicFile, TemporaryFilesAreRecognisedAndRemoved) {
+  // What a killed run leaves: the names writeFileAtomic and writeImageAtomic use.
+  EXPECT_TRUE(util::isTempFileName(".map.tmp1234_0.ply"));
+  EXPECT_TRUE(util::isTempFileName(".kf_000003_depth.tmp99_12.png"));
+  EXPECT_TRUE(util::isTempFileName(".run.tmp7_1.json"));
+  EXPECT_TRUE(util::isTempFileName(".noext.tmp7_1"));
+  EXPECT_FALSE(util::isTempFileName("map.ply"));
+  EXPECT_FALSE(util::isTempFileName(".map.tmpx_0.ply"));
+  EXPECT_FALSE(util::isTempFileName(".map.tmp12.ply"));
+  EXPECT_FALSE(util::isTempFileName("map.tmp12_3.ply"));  // not hidden: a user's file
+  EXPECT_FALSE(util::isTempFileName(".tmp1_2"));
+
+  cnnslam::test::TempDir dir;
+  fs::create_directories(dir / "keyframes");
+  util::writeTextAtomic(dir / "kept.txt", "x");
+  std::ofstream(dir / ".map.tmp1234_0.ply") << "half";
+  std::ofstream(dir / "keyframes" / ".kf_000001_depth.tmp1234_5.png") << "half";
+  std::ofstream(dir / "keyframes" / "kf_000001_depth.png") << "whole";
+  EXPECT_EQ(util::removeTempFiles(dir.path()), 2);
+  EXPECT_TRUE(fs::exists(dir / "kept.txt"));
+  EXPECT_TRUE(fs::exists(dir / "keyframes" / "kf_000001_depth.png"));
+  EXPECT_FALSE(fs::exists(dir / ".map.tmp1234_0.ply"));
+  EXPECT_EQ(util::removeTempFiles(dir / "missing"), 0);
+}
+
+TEST(AtomicFile, CopyReplacesAtomically) {
+  cnnslam::test::TempDir dir;
+  util::writeTextAtomic(dir / "a.txt", "source");
+  util::writeTextAtomic(dir / "b.txt", "old");
+  util::copyFileAtomic(dir / "a.txt", dir / "b.txt");
+  EXPECT_EQ(slurp(dir / "b.txt"), "source");
+  try {
+    util::copyFileAtomic(dir / "missing.txt", dir / "b.txt");
+    FAIL() << "copying a missing file must throw";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("missing.txt"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(slurp(dir / "b.txt"), "source");
+  EXPECT_EQ(util::removeTempFiles(dir.path()), 0);
+}

@@ -102,9 +102,7 @@ void KeyframeMaps::applyDepthCorrections(const std::map<int, depth::ChosenCorrec
     if (!written) continue;
     // The refined depth first (its file as written, copied: no second encoding), so that a failure between
     // the two leaves both.
-    const fs::path refined_png = base.string() + "_refined.png", tmp = base.string() + "_refined.png.tmp";
-    fs::copy_file(base.string() + "_depth.png", tmp, fs::copy_options::overwrite_existing);
-    fs::rename(tmp, refined_png);
+    util::copyFileAtomic(base.string() + "_depth.png", base.string() + "_refined.png");
     io::writeDepthPng(base.string() + "_depth.png", corrected, depth_factor_);
     util::writeImageAtomic(base.string() + "_depth_color.png", colourDepth(corrected));
   }

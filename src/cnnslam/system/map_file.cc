@@ -22,13 +22,9 @@ std::string stem(int id) {
 
 void writeFloats(const fs::path& path, const cv::Mat& m) {
   const cv::Mat c = m.isContinuous() ? m : m.clone();
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
+  util::writeFileAtomic(path, [&](std::ostream& out) {
     out.write(reinterpret_cast<const char*>(c.data), static_cast<std::streamsize>(c.total() * c.elemSize()));
-    if (!out) throw Error(path, "cannot write");
-  }
-  fs::rename(tmp, path);
+  });
 }
 
 cv::Mat readFloats(const fs::path& path, int rows, int cols) {

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cctype>
 #include <fstream>
 #include <iterator>
 #include <vector>
@@ -34,7 +35,8 @@ void commit(const fs::path& tmp, const fs::path& path) {
   std::error_code ec;
   fs::rename(tmp, path, ec);
   if (ec) {
-    fs::remove(tmp, ec);
+    std::error_code ignored;  // the rename's error is the one to report
+    fs::remove(tmp, ignored);
     throw Error(path, "cannot move the finished file into place: " + ec.message());
   }
 }
@@ -89,6 +91,49 @@ void writeImageAtomic(const fs::path& path, const cv::Mat& image) {
     throw Error(path, "cannot write image (unsupported format for this image type, or folder not writable)");
   }
   commit(tmp, path);
+}
+
+void copyFileAtomic(const fs::path& from, const fs::path& to) {
+  checkParent(to);
+  const fs::path tmp = tempSibling(to);
+  std::error_code ec;
+  fs::copy_file(from, tmp, fs::copy_options::overwrite_existing, ec);
+  if (ec) {
+    std::error_code ignored;
+    fs::remove(tmp, ignored);
+    throw Error(to, "cannot copy " + from.string() + " here: " + ec.message());
+  }
+  commit(tmp, to);
+}
+
+bool isTempFileName(const std::string& name) {
+  // "." stem ".tmp" digits "_" digits [extension]
+  if (name.size() < 8 || name[0] != '.') return false;
+  const size_t at = name.rfind(".tmp");
+  if (at == std::string::npos || at == 0) return false;
+  size_t i = at + 4;
+  const auto digits = [&] {
+    const size_t from = i;
+    while (i < name.size() && std::isdigit(static_cast<unsigned char>(name[i]))) ++i;
+    return i > from;
+  };
+  if (!digits() || i >= name.size() || name[i] != '_') return false;
+  ++i;
+  if (!digits()) return false;
+  return i == name.size() || name[i] == '.';
+}
+
+int removeTempFiles(const fs::path& dir) {
+  int removed = 0;
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return 0;
+  for (auto it = fs::recursive_directory_iterator(dir, fs::directory_options::skip_permission_denied, ec);
+       !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
+    if (!it->is_regular_file(ec) || !isTempFileName(it->path().filename().string())) continue;
+    std::error_code rm;
+    if (fs::remove(it->path(), rm)) ++removed;
+  }
+  return removed;
 }
 
 std::string readTextFile(const fs::path& path, const std::string& what) {

@@ -16,6 +16,14 @@ void writeFileAtomic(const std::filesystem::path& path, const std::function<void
 void writeTextAtomic(const std::filesystem::path& path, const std::string& text);
 // cv::imwrite through a temporary file (same extension, so the encoder is chosen by it).
 void writeImageAtomic(const std::filesystem::path& path, const cv::Mat& image);
+// A copy of `from` at `to`, through a temporary file.
+void copyFileAtomic(const std::filesystem::path& from, const std::filesystem::path& to);
+
+// The temporary files above are ".<stem>.tmp<pid>_<n><extension>" beside their target: what a killed run
+// (or a full disk) leaves. True for such a name.
+bool isTempFileName(const std::string& filename);
+// Removes the temporary files in `dir` and its sub-folders (not following links); returns how many.
+int removeTempFiles(const std::filesystem::path& dir);
 
 // The whole of a file, as text. Throws cnnslam::Error "<path>: <what> does not exist" (or "cannot read the
 // <what>").
