@@ -70,6 +70,7 @@ void registerDemo(CLI::App& root) {
     } catch (const Error&) {
     }
     run.anchor_to_gt = true;  // so the ATE without alignment is meaningful too
+    run.overwrite = true;     // the demo's own folder: a second demo replaces the first
     run.no_progress = !::isatty(STDERR_FILENO);
     std::printf("cnnslam demo: monocular SLAM on it with %s\n",
                 run.config.depth_source == "cnn" ? ("the depth network (" + run.config.model + ")").c_str()

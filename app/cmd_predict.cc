@@ -95,10 +95,17 @@ void runPredict(const PredictArgs& a) {
 
   std::unique_ptr<io::Dataset> dataset;
   std::optional<camera::PinholeCamera> calib;
-  if (!a.calib.empty()) calib = camera::loadCameraYaml(a.calib);
+  if (!a.calib.empty() && a.dataset.empty()) {
+    // A calibration without an image size (DROID-SLAM's) is for the image's size.
+    calib = camera::loadCameraYaml(a.calib, [&] {
+      const cv::Mat image = io::readColorImage(a.image);
+      return std::optional<camera::ImageSize>(camera::ImageSize{image.cols, image.rows});
+    });
+  }
   if (!a.dataset.empty()) {
     io::DatasetOptions options;
-    if (calib) options.camera_yaml = a.calib;
+    // The dataset reads the calibration, giving it its frames' size where the file has none.
+    if (!a.calib.empty()) options.camera_yaml = a.calib;
     dataset = io::openDataset(a.dataset, options);
     spdlog::info("{}", dataset->describe());
   }

@@ -91,6 +91,8 @@ void registerRun(CLI::App& root) {
   cmd->add_flag("--anchor-to-gt", args->anchor_to_gt,
                 "Start at the first frame's ground-truth pose, so that ATE without alignment measures drift");
   cmd->add_flag("--no-progress", args->no_progress, "No progress bar");
+  cmd->add_flag("--overwrite", args->overwrite,
+                "Run into an --out that holds files: an earlier run's outputs there are removed first");
   cmd->add_option("--save-map", args->save_map,
                   "Write the run's key-frames (poses after the pose graph, depth, images) as a map to this folder");
   cmd->add_option("--load-map", args->load_map,

@@ -34,6 +34,9 @@ namespace {
 // The run did what it could with its input (finished, or stopped by a signal), as opposed to an error or
 // a failure; run.json's "ended" says which.
 bool fine(const std::string& ended) { return ended == "completed" || ended.rfind("interrupted", 0) == 0; }
+// What a run writes into its folder (--overwrite removes these and nothing else).
+constexpr const char* kRunOutputs[] = {"trajectory.txt", "trajectory_odometry.txt", "keyframes.txt", "keyframes",
+                                       "map.ply", "map_semantic.ply", "run.json", "eval.json", "trajectory.svg"};
 }  // namespace
 
 RunOutcome runPipeline(const RunArgs& args) {
@@ -47,6 +50,21 @@ RunOutcome runPipeline(const RunArgs& args) {
     const fs::path parent = fs::absolute(out).parent_path();
     if (!fs::is_directory(parent, ec)) throw Error(out, "parent folder " + parent.string() + " does not exist");
     if (fs::exists(out, ec) && !fs::is_directory(out, ec)) throw Error(out, "is a file, not an output folder");
+    // A second run into the same folder would mix its files with the first's (a map_semantic.ply of an
+    // earlier run surviving): refused unless asked for, and then the earlier run's outputs go first.
+    if (fs::is_directory(out, ec) && !fs::is_empty(out, ec)) {
+      if (!args.overwrite)
+        throw Error(out, "output folder is not empty (an earlier run?); pass --overwrite to replace its outputs, "
+                         "or choose another --out");
+      if (const int n = util::removeTempFiles(out))
+        spdlog::info("{}: removed {} temporary file(s) an earlier run left (killed, or a full disk)", out.string(), n);
+      int cleared = 0;
+      for (const char* name : kRunOutputs) {
+        std::error_code rm;
+        cleared += fs::remove_all(out / name, rm) > 0;
+      }
+      if (cleared) spdlog::info("{}: --overwrite: removed {} output(s) of an earlier run", out.string(), cleared);
+    }
   }
   std::unique_ptr<io::FrameSource> source;
   io::Dataset* dataset = nullptr;
@@ -81,8 +99,6 @@ RunOutcome runPipeline(const RunArgs& args) {
     std::error_code ec;
     fs::create_directories(out, ec);
     if (!fs::is_directory(out, ec)) throw Error(out, "cannot create the output folder");
-    if (const int n = util::removeTempFiles(out))
-      spdlog::info("{}: removed {} temporary file(s) an earlier run left (killed, or a full disk)", out.string(), n);
   }
   // Written as the run goes, so that a hard kill leaves the poses so far and a run.json that says so; the
   // run's final files replace them.

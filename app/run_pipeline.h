@@ -12,6 +12,7 @@ struct RunArgs {
   std::string dataset, video, calib, out;
   int camera = -1, max_frames = -1;
   bool no_progress = false;
+  bool overwrite = false;     // an --out holding files: cleared of an earlier run's outputs (else refused)
   bool anchor_to_gt = false;  // place the first frame at its ground-truth pose (evaluation convenience)
   std::string save_map, load_map;  // map folders (map_file.h): written after the run / started from
   int serve_port = -1;        // >= 0: the browser viewer on this port while the run goes (0: any free port)

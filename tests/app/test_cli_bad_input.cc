@@ -273,6 +273,34 @@ TEST(CliInfo, UsageErrorsAreNotCrashes) {
   EXPECT_NE(r.output.find("--dataset"), std::string::npos) << r.output;
 }
 
+TEST(CliRun, AFolderWithAnEarlierRunIsRefusedUnlessOverwrite) {
+  test::TempDir dir("cnnslam_app");
+  const fs::path root = makeTum(dir.path());
+  const fs::path out = dir / "out";
+  const std::string cmd = "run --no-progress --depth-source simulated --max-frames 5 --dataset " + q(root) + " --out " + q(out);
+  ASSERT_EQ(runCli(cmd).exit_code, 0);
+  writeText(out / "map_semantic.ply", "stale");  // as from an earlier run with --semantic
+  writeText(out / "notes.txt", "the user's");
+  expectCleanError(runCli(cmd), {out.string(), "not empty", "--overwrite"});
+  const auto r = runCli(cmd + " --overwrite");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_FALSE(fs::exists(out / "map_semantic.ply")) << "an earlier run's output is cleared";
+  EXPECT_TRUE(fs::exists(out / "notes.txt")) << "what a run does not write is kept";
+  EXPECT_TRUE(fs::exists(out / "run.json"));
+}
+
+TEST(CliInfo, GlobalOptionsGoAnywhereOnTheLine) {
+  test::TempDir dir("cnnslam_app");
+  const fs::path root = makeTum(dir.path());
+  const auto after = runCli("info --dataset " + q(root) + " --log-level warn");
+  EXPECT_EQ(after.exit_code, 0) << after.output;
+  const auto before = runCli("--log-level warn info --dataset " + q(root));
+  EXPECT_EQ(before.exit_code, 0) << before.output;
+  const auto bad = runCli("info --dataset " + q(root) + " --log-level loud");
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.output.find("loud"), std::string::npos) << bad.output;
+}
+
 // -------------------------------------------------------------------------------------------------- run
 
 constexpr const char* kRun = "run --no-progress --depth-source sensor ";

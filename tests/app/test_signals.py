@@ -156,6 +156,10 @@ with tempfile.TemporaryDirectory(prefix="cnnslam_signals_") as tmp:
     open(os.path.join(out, ".map.tmp4242_8.ply"), "w").write("half a file")
     run = Run(data, out, "--max-frames", "10")
     code = run.finish()
+    check(code == 1 and any("not empty" in line and "--overwrite" in line for line in run.lines),
+          f"a run into the killed run's folder without --overwrite is refused: exit {code}")
+    run = Run(data, out, "--max-frames", "10", "--overwrite")
+    code = run.finish()
     check(code == 0, f"the run after SIGKILL: exit {code}")
     said = [line.strip() for line in run.lines if "temporary file" in line]
     check(any("removed" in line for line in said),

@@ -36,6 +36,14 @@ TEST(Ate, TrajectoryAgainstItselfIsZeroUnderEveryAlignment) {
   }
 }
 
+TEST(Ate, PositionsTooLargeToSquareAreAnErrorNotInf) {
+  const auto gt = makeLoop(50);
+  auto est = gt;
+  for (auto& p : est) p.T_w_c.translation() *= 1e200;
+  for (Alignment a : {Alignment::None, Alignment::SE3, Alignment::Sim3})
+    EXPECT_THROW(computeAte(gt, est, {a, 0.02}), Error);
+}
+
 TEST(Ate, KnownOffsetVanishesWithAlignmentAndIsItsNormWithout) {
   const auto gt = makeLoop(150);
   const Eigen::Vector3d offset(0.3, -0.4, 1.2);  // norm 1.3

@@ -36,6 +36,15 @@ TEST(Rpe, RigidlyTransformedCopyHasZeroError) {
   }
 }
 
+TEST(Rpe, ADeltaLongerThanTheTrajectoryPairsNothing) {
+  // Not 0 error over every pose (a float-to-int cast of 1e30 is undefined): no pair, a clear error.
+  const auto gt = makeLoop(100);
+  for (const RpeOptions& o : {RpeOptions{1e30, DeltaUnit::Frames, 1.0, RpeErrorForm::Paper},
+                              RpeOptions{100, DeltaUnit::Frames, 1.0, RpeErrorForm::Paper},
+                              RpeOptions{1e30, DeltaUnit::Seconds, 1.0, RpeErrorForm::Paper}})
+    EXPECT_THROW(computeRpe(gt, gt, o), Error) << o.delta;
+}
+
 TEST(Rpe, ConstantPerFrameDriftIsRecovered) {
   const auto gt = makeLoop(90);
   const Eigen::Vector3d drift_t(0.003, -0.001, 0.002);

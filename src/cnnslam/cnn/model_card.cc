@@ -56,6 +56,12 @@ struct Reader {
     if (v != std::floor(v) || v <= 0 || v > 100000) fail(field, "expected a positive integer");
     return static_cast<int>(v);
   }
+  // A pixel coordinate: checked as a number before it becomes an int (a cast of 1e20 is undefined).
+  int pixelIndex(const YAML::Node& n, const std::string& field) const {
+    const double v = number(n, field);
+    if (v != std::floor(v) || v < 0 || v > 100000) fail(field, "expected a pixel coordinate (an integer >= 0)");
+    return static_cast<int>(v);
+  }
   std::array<double, 3> triple(const YAML::Node& n, const std::string& field) const {
     if (!n.IsSequence() || n.size() != 3) fail(field, "expected a list of 3 numbers");
     return {number(n[0], field), number(n[1], field), number(n[2], field)};
@@ -143,8 +149,8 @@ ModelCard parseModelCard(const std::string& yaml_text, const fs::path& card_path
       if (!ig.IsSequence()) r.fail("output.ignore_pixels", "expected a list of [x, y] pairs");
       for (const auto& p : ig) {
         if (!p.IsSequence() || p.size() != 2) r.fail("output.ignore_pixels", "expected a list of [x, y] pairs");
-        const int x = static_cast<int>(r.number(p[0], "output.ignore_pixels"));
-        const int y = static_cast<int>(r.number(p[1], "output.ignore_pixels"));
+        const int x = r.pixelIndex(p[0], "output.ignore_pixels");
+        const int y = r.pixelIndex(p[1], "output.ignore_pixels");
         if (x < 0 || y < 0 || x >= c.output_width || y >= c.output_height)
           r.fail("output.ignore_pixels", "pixel outside the output");
         c.ignore_pixels.emplace_back(x, y);

@@ -34,6 +34,9 @@ OnnxNetwork::OnnxNetwork(ModelCard card, const OnnxOptions& options) : card_(std
   if (net_.empty()) throw Error(card_.card_path, "cannot load weights " + card_.weights.string());
   net_.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
   net_.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
+  // One forward pass on a grey image now: a network whose output disagrees with its card (another input
+  // size, another export) is refused at load, not at the first key-frame. It warms the network up too.
+  forward(cv::Mat(card_.input_height, card_.input_width, CV_8UC3, cv::Scalar::all(128)));
 }
 
 cv::Mat OnnxNetwork::forward(const cv::Mat& bgr) {

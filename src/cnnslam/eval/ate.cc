@@ -135,6 +135,9 @@ AteResult computeAte(const data::Trajectory& gt, const data::Trajectory& est, co
     r.est_positions_aligned.push_back(aligned);
   }
   r.error_m = computeErrorStats(r.pose_errors_m);
+  // Finite inputs can still overflow (positions of 1e200 m squared): an error, never an inf/nan result.
+  if (!std::isfinite(r.error_m.rmse) || !std::isfinite(r.error_m.max) || !r.transform.R.allFinite() || !r.transform.t.allFinite() || !std::isfinite(r.transform.scale))
+    throw Error(est_name, "the ATE is not finite against " + gt_name + " (positions too large to square?)");
   return r;
 }
 

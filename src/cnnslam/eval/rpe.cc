@@ -93,9 +93,12 @@ RpeResult computeRpe(const data::Trajectory& gt, const data::Trajectory& est, co
   r.num_gt_poses = gt.size();
   r.num_est_poses = est.size();
   std::vector<double> trans, rot;
+  // In frames, a delta longer than the trajectory pairs nothing (and must not reach the cast: undefined).
+  const std::size_t frames_apart =
+      options.delta >= static_cast<double>(n) ? n : static_cast<std::size_t>(options.delta);
   for (std::size_t i = 0; i < n; ++i) {
     const std::size_t j = options.unit == DeltaUnit::Frames
-                              ? std::min(n - 1, i + static_cast<std::size_t>(options.delta))
+                              ? std::min(n - 1, i + frames_apart)
                               : nearestIndex(est_stamps, est_stamps[i] + options.delta);
     if (j == n - 1) continue;
     const std::size_t g0 = nearestIndex(gt_stamps, est_stamps[i]);

@@ -51,9 +51,10 @@ System::System(const camera::PinholeCamera& input_camera, SystemConfig config, S
     : config_(std::move(config)), input_(std::move(input)) {
   const SystemConfig& c = config_;
   const std::string what = input_.describe.empty() ? std::string("the input") : input_.describe;
-  const int min_side = image::Pyramid::kMinLevelSize << std::max(0, c.levels - 1);
+  // The range first: the shift below is undefined for large counts.
   if (c.levels < 1 || c.levels > 6)
     throw Error("levels must be between 1 and 6, got " + std::to_string(c.levels));
+  const int min_side = image::Pyramid::kMinLevelSize << (c.levels - 1);
   if (c.width < min_side || c.height < min_side || c.width > 4096 || c.height > 4096)
     throw Error("width/height must be between " + std::to_string(min_side) + " and 4096 with " +
                 std::to_string(c.levels) + " pyramid levels, got " + std::to_string(c.width) + "x" +
