@@ -49,7 +49,7 @@ if [ -d "$seq" ] && [ -f "$shared/models/pydnet-matterport/pydnet_matterport_640
   echo "== 7-Scenes redkitchen frames 0-599, monocular, PyDNet (2 CPU threads for the network)"
   header
   for flags in "" "--sequential" "--no-bundle" "--no-depth-correction" "--no-loops" "--no-graph" "--no-refine" "--no-propagation" "--no-uncertainty"; do
-    "$cli" run --no-progress --depth-source cnn --anchor-to-gt --dataset "$seq" --out "$work/7s" $flags > "$work/log" 2>&1 \
+    "$cli" run --no-progress --depth-source cnn --anchor-to-gt --dataset "$seq" --out "$work/7s" --overwrite $flags > "$work/log" 2>&1 \
       || { tail -3 "$work/log"; exit 1; }
     row "pydnet ${flags:-(full system)}" "$work/7s"
   done
@@ -64,7 +64,7 @@ for spec in "3 1 handheld" "8 1 handheld" "11 1 handheld" "3 0 handheld" "5 1 ro
   set -- $spec
   "$cli" synth --frames 150 --width 320 --height 240 --seed "$1" --textured "$2" --motion "$3" --out "$work/syn" > /dev/null
   for flags in "" "--no-refine"; do
-    "$cli" run --no-progress --depth-source simulated --anchor-to-gt --dataset "$work/syn" --out "$work/rs" $flags \
+    "$cli" run --no-progress --depth-source simulated --anchor-to-gt --dataset "$work/syn" --out "$work/rs" --overwrite $flags \
       > "$work/log" 2>&1 || { tail -3 "$work/log"; exit 1; }
     label="seed $1 $3"; [ "$2" = 0 ] && label="$label texture-less"
     row "$label ${flags}" "$work/rs"

@@ -23,7 +23,7 @@ for mode in --sequential ""; do
   all=""
   for t in 0.08 0.09 0.10 0.11 0.12; do
     "$cli" run --no-progress --depth-source cnn --anchor-to-gt --kf-translation "$t" --dataset "$seq" \
-      --out "$work/r" $mode "$@" > "$work/log" 2>&1 || { tail -3 "$work/log"; exit 1; }
+      --out "$work/r" --overwrite $mode "$@" > "$work/log" 2>&1 || { tail -3 "$work/log"; exit 1; }
     read -r a o < <(python3 -c "
 import json; e = json.load(open('$work/r/eval.json'))
 print('%.3f %.3f' % (e['ate']['sim3']['error_m']['rmse'], e.get('ate_odometry', e['ate'])['sim3']['error_m']['rmse']))")
