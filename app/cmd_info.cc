@@ -2,6 +2,8 @@
 #include <cstdio>
 
 #include "cnnslam/io/frame_source.h"
+#include "cnnslam/io/trajectory_tum.h"
+#include "cnnslam/util/error.h"
 #include "commands.h"
 
 namespace cnnslam::app {
@@ -10,7 +12,7 @@ void registerInfo(CLI::App& root) {
   auto* cmd = root.add_subcommand("info", "Describe a dataset: format, frames, camera, depth and ground truth");
   struct Args {
     std::string dataset;
-    std::string camera;
+    std::string camera, export_gt;
     bool check = false;
   };
   auto args = std::make_shared<Args>();
@@ -18,6 +20,8 @@ void registerInfo(CLI::App& root) {
       ->required();
   cmd->add_option("--calib", args->camera, "Camera YAML overriding the dataset's calibration");
   cmd->add_flag("--check", args->check, "Read every frame (images, depth) to find unreadable files");
+  cmd->add_option("--export-gt", args->export_gt,
+                  "Write the dataset's ground truth as a TUM trajectory (for evo, evaluate_ate.py)");
   cmd->callback([args] {
     io::DatasetOptions options;
     if (!args->camera.empty()) options.camera_yaml = args->camera;
@@ -36,6 +40,12 @@ void registerInfo(CLI::App& root) {
       for (size_t i = 1; i < gt.size(); ++i)
         length += (gt[i].T_w_c.translation() - gt[i - 1].T_w_c.translation()).norm();
       std::printf("ground truth: %zu poses, path length %.2f m\n", gt.size(), length);
+    }
+    if (!args->export_gt.empty()) {
+      if (!dataset->hasGroundTruth()) throw Error(args->dataset, "--export-gt: the dataset has no ground truth");
+      io::writeTrajectoryTum(args->export_gt, dataset->groundTruth(),
+                             "ground truth of " + dataset->describe() + " (camera-to-world)");
+      std::printf("ground truth written to %s\n", args->export_gt.c_str());
     }
     if (args->check) {
       for (size_t i = 0; i < dataset->size(); ++i) dataset->frame(i);

@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -276,8 +277,13 @@ RunOutcome runPipeline(const RunArgs& args) {
           if (r.alignment == eval::Alignment::Sim3) outcome.ate_sim3_rmse_m = r.error_m.rmse;
         }
         outcome.has_ate = true;
-        eval::writeTrajectoryPlotSvg(out / "trajectory.svg", ev.ate.size() > 1 ? ev.ate[1] : ev.ate[0],
-                                     ev.ground_truth, "cnnslam " + slam.mode() + " vs ground truth");
+        // The alignment of the run's headline: Sim(3) where the map has no metric scale, else SE(3).
+        const eval::Alignment shown = slam.metricMap() ? eval::Alignment::SE3 : eval::Alignment::Sim3;
+        const eval::AteResult* plotted = &ev.ate.front();
+        for (const auto& r : ev.ate)
+          if (r.alignment == shown) plotted = &r;
+        eval::writeTrajectoryPlotSvg(out / "trajectory.svg", *plotted, ev.ground_truth,
+                                     "cnnslam " + slam.mode() + " vs ground truth (" + eval::toString(shown) + ")");
         written.push_back("trajectory.svg");
       }
     }
@@ -286,6 +292,11 @@ RunOutcome runPipeline(const RunArgs& args) {
     spdlog::error("evaluation: {}", e.what());
     run["evaluation_error"] = e.what();
   }
+  if (std::find(written.begin(), written.end(), "trajectory.svg") == written.end() && !slam.trajectory().empty())
+    output("trajectory.svg", [&] {
+      util::writeTextAtomic(out / "trajectory.svg",
+                            eval::trajectoryPlotSvg(slam.trajectory(), "cnnslam " + slam.mode() + " (no ground truth)"));
+    });
   output("run.json", [&] { util::writeTextAtomic(out / "run.json", run.dump(2) + "\n"); });
   std::string list;
   for (const std::string& name : written) {

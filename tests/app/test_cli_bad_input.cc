@@ -289,6 +289,29 @@ TEST(CliRun, AFolderWithAnEarlierRunIsRefusedUnlessOverwrite) {
   EXPECT_TRUE(fs::exists(out / "run.json"));
 }
 
+TEST(CliInfo, ExportsTheGroundTruthAsTum) {
+  test::TempDir dir("cnnslam_app");
+  const fs::path root = makeTum(dir.path());
+  const auto r = runCli("info --dataset " + q(root) + " --export-gt " + q(dir / "gt.txt"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(io::readTrajectoryTum(dir / "gt.txt").size(), 3u);
+  TumSpec no_gt;
+  no_gt.ground_truth = false;
+  const fs::path bare = makeTum(dir / "bare", no_gt);
+  expectCleanError(runCli("info --dataset " + q(bare) + " --export-gt " + q(dir / "none.txt")),
+                   {bare.string(), "no ground truth"});
+}
+
+TEST(CliRun, ARunWithoutGroundTruthStillGetsItsTrajectoryPicture) {
+  test::TempDir dir("cnnslam_app");
+  TumSpec no_gt;
+  no_gt.ground_truth = false;
+  const fs::path root = makeTum(dir / "seq", no_gt);
+  const auto r = runCli("run --no-progress --depth-source sensor --dataset " + q(root) + " --out " + q(dir / "out"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(readText(dir / "out" / "trajectory.svg").find("no ground truth"), std::string::npos);
+}
+
 TEST(CliInfo, GlobalOptionsGoAnywhereOnTheLine) {
   test::TempDir dir("cnnslam_app");
   const fs::path root = makeTum(dir.path());

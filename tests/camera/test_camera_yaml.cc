@@ -24,14 +24,26 @@ TEST(CameraYaml, RoundTrip) {
 
 TEST(CameraYaml, ReadsOrbSlamStyleKeys) {
   cnnslam::test::TempDir dir;
-  writeText(dir / "c.yaml", "%YAML:1.0\nCamera.fx: 535.4\nCamera.fy: 539.2\nCamera.cx: 320.1\nCamera.cy: 247.6\n"
-                            "Camera.width: 640\nCamera.height: 480\nCamera.k1: 0.1\n");
-  // yaml-cpp rejects the OpenCV "%YAML:1.0" directive; without it the flat keys parse.
-  writeText(dir / "d.yaml", "Camera.fx: 535.4\nCamera.fy: 539.2\nCamera.cx: 320.1\nCamera.cy: 247.6\n"
-                            "Camera.width: 640\nCamera.height: 480\nCamera.k1: 0.1\n");
-  const PinholeCamera cam = loadCameraYaml(dir / "d.yaml");
-  EXPECT_DOUBLE_EQ(cam.fy(), 539.2);
+  // With and without OpenCV's "%YAML:1.0" first line (which yaml-cpp alone rejects).
+  for (const std::string head : {"%YAML:1.0\n", ""}) {
+    writeText(dir / "c.yaml", head + "Camera.fx: 535.4\nCamera.fy: 539.2\nCamera.cx: 320.1\nCamera.cy: 247.6\n"
+                                     "Camera.width: 640\nCamera.height: 480\nCamera.k1: 0.1\n");
+    const PinholeCamera cam = loadCameraYaml(dir / "c.yaml");
+    EXPECT_EQ(cam.width(), 640);
+    EXPECT_DOUBLE_EQ(cam.fy(), 539.2);
+    EXPECT_DOUBLE_EQ(cam.distortion().k1, 0.1);
+  }
+}
+
+TEST(CameraYaml, FieldsMayBeNestedUnderCamera) {
+  cnnslam::test::TempDir dir;
+  writeText(dir / "n.yaml", "camera:\n  width: 64\n  height: 48\n  fx: 50\n  fy: 51\n  cx: 31.5\n  cy: 23.5\n"
+                            "  distortion: [0.1, 0, 0, 0]\n");
+  const PinholeCamera cam = loadCameraYaml(dir / "n.yaml");
+  EXPECT_EQ(cam.height(), 48);
+  EXPECT_DOUBLE_EQ(cam.fy(), 51.0);
   EXPECT_DOUBLE_EQ(cam.distortion().k1, 0.1);
+  EXPECT_DOUBLE_EQ(cam.distortion().k3, 0.0);
 }
 
 TEST(CameraYaml, BadFilesNameTheFileAndTheProblem) {

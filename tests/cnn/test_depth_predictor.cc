@@ -154,22 +154,5 @@ TEST(PyDNet, TheSmallerInputCardGivesNearlyTheSameDepth) {
   EXPECT_GT(agreement, 0.25) << "the two inputs' depth maps within 10% of each other";
 }
 
-// A network whose output disagrees with its card is refused when it is loaded, naming the card.
-TEST(PyDNet, AnOutputThatDisagreesWithTheCardIsRefusedAtLoad) {
-  CNNSLAM_REQUIRE_SHARED(weights, "models/pydnet-matterport/pydnet_matterport_640x448.onnx");
-  ModelCard card = loadModelCard(testing::cardPath("pydnet-matterport.yaml"));
-  card.output_width = 320;
-  card.output_height = 224;
-  try {
-    OnnxDepthPredictor net(card, {2});
-    FAIL() << "loaded a network whose output is not the card's";
-  } catch (const Error& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find(card.card_path.string()), std::string::npos) << what;
-    EXPECT_NE(what.find("1x1x448x640"), std::string::npos) << what;
-    EXPECT_NE(what.find("1x1x224x320"), std::string::npos) << what;
-  }
-}
-
 }  // namespace
 }  // namespace cnnslam::cnn

@@ -106,10 +106,9 @@ TEST(ModelCard, OutputShapeMismatchIsReported) {
   std::string text = pydnetCardText(weights);
   text = std::regex_replace(text, std::regex("output:\n  width: 640\n  height: 448"), "output:\n  width: 320\n  height: 240");
   const fs::path card = "/some/where/pydnet-320x240.yaml";
-  OnnxDepthPredictor net(parseModelCard(text, card), {2});
-  const camera::PinholeCamera cam(640, 480, 585, 585, 320, 240);
   try {
-    net.predict(cv::Mat(480, 640, CV_8UC3, cv::Scalar(90, 120, 150)), cam);
+    // Refused when loaded (one forward pass then), not at the first key-frame.
+    OnnxDepthPredictor net(parseModelCard(text, card), {2});
     FAIL() << "no error for a wrong output shape";
   } catch (const Error& e) {
     const std::string msg = e.what();

@@ -45,6 +45,17 @@ TEST(PlotSvg, HasBothTrajectoriesAxesAndColourBar) {
   EXPECT_EQ(svg.find("nan"), std::string::npos);
 }
 
+TEST(PlotSvg, TheEstimateAloneWithoutGroundTruth) {
+  const std::string svg = trajectoryPlotSvg(makeLoop(100), "run without ground truth");
+  EXPECT_NE(svg.find("</svg>"), std::string::npos);
+  EXPECT_NE(svg.find("x [m]"), std::string::npos);
+  EXPECT_NE(svg.find("z [m]"), std::string::npos) << "the view follows the estimate's extent";
+  EXPECT_NE(svg.find("no ground truth"), std::string::npos);
+  EXPECT_EQ(svg.find("linearGradient"), std::string::npos) << "no errors, no colour bar";
+  EXPECT_GE(count(svg, "<line "), 99u);
+  EXPECT_EQ(svg.find("nan"), std::string::npos);
+}
+
 TEST(PlotSvg, WritesAtomicallyAndRejectsMissingFolder) {
   const auto gt = makeLoop(20);
   const AteResult ate = computeAte(gt, gt, {Alignment::None});

@@ -184,6 +184,26 @@ TEST(IclNuim, NumbersGroundTruthByFrameAndDetectsOneBasedFiles) {
   EXPECT_NEAR(f.T_w_c_gt->translation().x(), 0.2, 1e-9);
 }
 
+TEST(SevenScenes, AnExcerptStartingAtAnyFrameIsRead) {
+  // A user's excerpt: frames 300-302 only; timestamps keep the frame numbers (frame / 30 s).
+  test::TempDir dir;
+  for (int i = 300; i < 303; ++i) {
+    char stem[32];
+    std::snprintf(stem, sizeof stem, "frame-%06d", i);
+    cv::imwrite((dir / (std::string(stem) + ".color.png")).string(), cv::Mat(480, 640, CV_8UC3, cv::Scalar(i % 7)));
+    cv::imwrite((dir / (std::string(stem) + ".depth.png")).string(), cv::Mat(480, 640, CV_16UC1, cv::Scalar(1500)));
+    writeText(dir / (std::string(stem) + ".pose.txt"), "1 0 0 " + std::to_string(0.01 * i) + "\n0 1 0 0\n0 0 1 0\n0 0 0 1\n");
+  }
+  auto ds = io::openDataset(dir.path());
+  EXPECT_EQ(ds->describe().rfind("7-Scenes", 0), 0u) << ds->describe();
+  ASSERT_EQ(ds->size(), 3u);
+  const data::Frame f = ds->frame(1);
+  EXPECT_NEAR(f.timestamp_s, 301 / 30.0, 1e-12);
+  ASSERT_TRUE(f.T_w_c_gt);
+  EXPECT_NEAR(f.T_w_c_gt->translation().x(), 3.01, 1e-9);
+  EXPECT_NEAR(f.depth_m.at<float>(10, 10), 1.5f, 1e-6);
+}
+
 TEST(SevenScenes, LoadsAllSixHundredFramesOfTheSharedSequence) {
   CNNSLAM_REQUIRE_SHARED(root, "data/7scenes-redkitchen-a");
   auto ds = io::openDataset(root);

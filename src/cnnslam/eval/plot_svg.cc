@@ -99,7 +99,12 @@ std::pair<int, int> topViewAxes(const data::Trajectory& gt) {
 }
 
 std::string trajectoryPlotSvg(const AteResult& ate, const data::Trajectory& gt, const std::string& title) {
-  const auto [ax, ay] = topViewAxes(gt);
+  // Without ground truth the estimate alone decides the view.
+  data::Trajectory est_only;
+  if (gt.empty())
+    for (const auto& p : ate.est_positions_aligned) est_only.push_back({0.0, geometry::SE3(Eigen::Quaterniond::Identity(), p)});
+  const auto [ax, ay] = topViewAxes(gt.empty() ? est_only : gt);
+  const bool with_gt = !gt.empty();
   const char* names = "xyz";
 
   // Bounds over everything drawn, with equal scale on both axes so shapes are not distorted.
@@ -178,6 +183,13 @@ std::string trajectoryPlotSvg(const AteResult& ate, const data::Trajectory& gt, 
       << colourFor(0.0) << "\"/>\n";
   o << "</g>\n";
 
+  if (!with_gt) {
+    // The estimate alone: no errors to colour by, so no colour bar.
+    const double lx = kLeft + 10, ly = kTop + 16;
+    o << "<text x=\"" << lx << "\" y=\"" << ly << "\">estimate (no ground truth; not aligned)</text>\n</svg>\n";
+    return o.str();
+  }
+
   // Colour bar, high errors at the top.
   const double bar_x = kWidth - kRight + 30, bar_w = 16, bar_y = kTop + 30, bar_h = plot_h - 60;
   o << "<defs><linearGradient id=\"errbar\" x1=\"0\" y1=\"1\" x2=\"0\" y2=\"0\">\n";
@@ -206,6 +218,16 @@ std::string trajectoryPlotSvg(const AteResult& ate, const data::Trajectory& gt, 
     << " aligned)</text>\n"
     << "</svg>\n";
   return o.str();
+}
+
+std::string trajectoryPlotSvg(const data::Trajectory& estimate, const std::string& title) {
+  AteResult alone;
+  alone.alignment = Alignment::None;
+  for (const auto& p : estimate) {
+    alone.est_positions_aligned.push_back(p.T_w_c.translation());
+    alone.pose_errors_m.push_back(0.0);
+  }
+  return trajectoryPlotSvg(alone, {}, title);
 }
 
 void writeTrajectoryPlotSvg(const std::filesystem::path& path, const AteResult& ate, const data::Trajectory& gt,

@@ -17,6 +17,9 @@ std::pair<int, int> topViewAxes(const data::Trajectory& gt);
 // `gt` is the whole ground truth (drawn in grey); the estimate comes from `ate` (its matched, aligned poses).
 std::string trajectoryPlotSvg(const AteResult& ate, const data::Trajectory& gt, const std::string& title);
 
+// The estimate alone (a run without ground truth): drawn as it is, in one colour.
+std::string trajectoryPlotSvg(const data::Trajectory& estimate, const std::string& title);
+
 // Written atomically; throws cnnslam::Error naming `path` if its folder does not exist or is not writable.
 void writeTrajectoryPlotSvg(const std::filesystem::path& path, const AteResult& ate, const data::Trajectory& gt,
                             const std::string& title);

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "cnnslam/camera/camera_yaml.h"
+#include "cnnslam/io/image_io.h"
 #include "cnnslam/io/list_dataset.h"
 #include "cnnslam/io/text_lines.h"
 #include "cnnslam/io/trajectory_tum.h"
@@ -51,9 +52,15 @@ std::unique_ptr<Dataset> openIclNuim(const fs::path& root, const DatasetOptions&
     for (const auto& p : gt) gt_by_number[std::lround(p.timestamp_s) + shift] = p.T_w_c;
   }
 
+  // A calibration without an image size (DROID-SLAM's) takes the first frame's.
+  const auto first_frame_size = [&]() -> std::optional<camera::ImageSize> {
+    if (rows.empty()) return std::nullopt;
+    const cv::Mat image = readColorImage(rows.front().rgb);
+    return camera::ImageSize{image.cols, image.rows};
+  };
   camera::PinholeCamera cam(640, 480, 481.20, 480.0, 319.5, 239.5);
-  if (options.camera_yaml) cam = camera::loadCameraYaml(*options.camera_yaml);
-  else if (fs::exists(root / "camera.yaml")) cam = camera::loadCameraYaml(root / "camera.yaml");
+  if (options.camera_yaml) cam = camera::loadCameraYaml(*options.camera_yaml, first_frame_size);
+  else if (fs::exists(root / "camera.yaml")) cam = camera::loadCameraYaml(root / "camera.yaml", first_frame_size);
 
   std::vector<FrameEntry> entries;
   for (const auto& r : rows) {

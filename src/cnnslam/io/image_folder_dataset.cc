@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "cnnslam/camera/camera_yaml.h"
+#include "cnnslam/io/image_io.h"
 #include "cnnslam/io/list_dataset.h"
 #include "cnnslam/io/text_lines.h"
 #include "cnnslam/util/error.h"
@@ -26,12 +27,17 @@ std::unique_ptr<Dataset> openImageFolder(const fs::path& root, const DatasetOpti
   if (options.camera_yaml) yaml = *options.camera_yaml;
   else if (fs::exists(root / "camera.yaml")) yaml = root / "camera.yaml";
   else throw Error(root, "image folder has no camera.yaml; pass one with --calib FILE.yaml");
-  const camera::PinholeCamera cam = camera::loadCameraYaml(yaml);
 
   std::vector<fs::path> images;
   for (const auto& entry : fs::directory_iterator(root))
     if (entry.is_regular_file() && isImageFile(entry.path())) images.push_back(entry.path());
   std::sort(images.begin(), images.end());
+  // A calibration without an image size (DROID-SLAM's) takes the first image's.
+  const camera::PinholeCamera cam = camera::loadCameraYaml(yaml, [&]() -> std::optional<camera::ImageSize> {
+    if (images.empty()) return std::nullopt;
+    const cv::Mat image = readColorImage(images.front());
+    return camera::ImageSize{image.cols, image.rows};
+  });
 
   std::vector<double> times;
   if (fs::exists(root / "times.txt")) {

@@ -8,7 +8,11 @@ namespace fs = std::filesystem;
 
 namespace {
 bool hasSevenScenesFrames(const fs::path& root) {
-  return fs::exists(root / "frame-000000.color.png") || fs::exists(root / "frame-000000.color.jpg");
+  // Any frame number: a user's excerpt of a sequence need not start at frame-000000.
+  static const std::regex color_re(R"(frame-\d{6}\.color\.(png|jpg))");
+  for (const auto& entry : fs::directory_iterator(root))
+    if (std::regex_match(entry.path().filename().string(), color_re)) return true;
+  return false;
 }
 bool hasGtFreiburg(const fs::path& root) {
   for (const auto& entry : fs::directory_iterator(root))

@@ -7,6 +7,7 @@
 #include <regex>
 
 #include "cnnslam/camera/camera_yaml.h"
+#include "cnnslam/io/image_io.h"
 #include "cnnslam/io/list_dataset.h"
 #include "cnnslam/util/error.h"
 
@@ -58,9 +59,15 @@ std::unique_ptr<Dataset> openSevenScenes(const fs::path& root, const DatasetOpti
     if (colors[i].first == colors[i - 1].first)
       throw Error(colors[i].second, "duplicate frame number (both .png and .jpg colour images?)");
 
+  // A calibration without an image size (DROID-SLAM's) takes the first frame's.
+  const auto first_frame_size = [&]() -> std::optional<camera::ImageSize> {
+    if (colors.empty()) return std::nullopt;
+    const cv::Mat image = readColorImage(colors.front().second);
+    return camera::ImageSize{image.cols, image.rows};
+  };
   camera::PinholeCamera cam(640, 480, 585.0, 585.0, 320.0, 240.0);
-  if (options.camera_yaml) cam = camera::loadCameraYaml(*options.camera_yaml);
-  else if (fs::exists(root / "camera.yaml")) cam = camera::loadCameraYaml(root / "camera.yaml");
+  if (options.camera_yaml) cam = camera::loadCameraYaml(*options.camera_yaml, first_frame_size);
+  else if (fs::exists(root / "camera.yaml")) cam = camera::loadCameraYaml(root / "camera.yaml", first_frame_size);
   else if (fs::exists(root / "camera-intrinsics.txt")) cam = readIntrinsicsTxt(root / "camera-intrinsics.txt", 640, 480);
 
   std::vector<FrameEntry> entries;

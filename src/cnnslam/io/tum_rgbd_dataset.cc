@@ -5,6 +5,7 @@
 
 #include "cnnslam/camera/camera_yaml.h"
 #include "cnnslam/data/association.h"
+#include "cnnslam/io/image_io.h"
 #include "cnnslam/io/list_dataset.h"
 #include "cnnslam/io/text_lines.h"
 #include "cnnslam/io/trajectory_tum.h"
@@ -58,9 +59,15 @@ std::unique_ptr<Dataset> openTumRgbd(const fs::path& root, const DatasetOptions&
   data::Trajectory gt;
   if (fs::exists(root / "groundtruth.txt")) gt = readTrajectoryTum(root / "groundtruth.txt");
 
+  // A calibration without an image size (DROID-SLAM's) takes the first frame's.
+  const auto first_frame_size = [&]() -> std::optional<camera::ImageSize> {
+    if (rgb.empty()) return std::nullopt;
+    const cv::Mat image = readColorImage(rgb.front().file);
+    return camera::ImageSize{image.cols, image.rows};
+  };
   camera::PinholeCamera cam;
-  if (options.camera_yaml) cam = camera::loadCameraYaml(*options.camera_yaml);
-  else if (fs::exists(root / "camera.yaml")) cam = camera::loadCameraYaml(root / "camera.yaml");
+  if (options.camera_yaml) cam = camera::loadCameraYaml(*options.camera_yaml, first_frame_size);
+  else if (fs::exists(root / "camera.yaml")) cam = camera::loadCameraYaml(root / "camera.yaml", first_frame_size);
   else cam = tumCalibrationFor(fs::absolute(root).lexically_normal().string());
 
   std::vector<double> t_rgb, t_depth;

@@ -41,7 +41,7 @@ void VideoSource::init(const std::optional<std::string>& camera_yaml) {
   const double fps = capture_.get(cv::CAP_PROP_FPS);
   if (fps > 1 && fps < 1000) fps_ = fps;
   if (camera_yaml) {
-    camera_ = camera::loadCameraYaml(*camera_yaml);
+    camera_ = camera::loadCameraYaml(*camera_yaml, camera::ImageSize{first.cols, first.rows});
     if (camera_.width() != first.cols || camera_.height() != first.rows)
       throw Error(*camera_yaml, "camera is " + std::to_string(camera_.width()) + "x" +
                                     std::to_string(camera_.height()) + " but " + description_ + " delivers " +
