@@ -31,6 +31,13 @@ TEST(SystemConfig, TheDumpReadsBackToTheSameConfiguration) {
   changed.bundle = false;
   changed.keyframes.max_rotation_deg = 7.25;
   changed.keyframes.min_overlap = 0.123456789012345;
+  // The stages' own settings: floats, doubles, integers and switches.
+  changed.odometry.tracker.huber_k = 1.75f;
+  changed.odometry.selection.max_depth_jump = 0.07f;
+  changed.odometry.recovery.reinit_after_frames = 9;
+  changed.odometry.recovery.relocalisation = false;
+  changed.graph_tuning.loop_sigma_rotation = 0.123;
+  changed.cnn_depth.sigma_p2 = 2e-4;
   for (const system::SystemConfig& c : {system::SystemConfig{}, changed}) {
     system::SystemConfig read;
     system::applyConfigYaml(system::configToYaml(c), read, "dump");
@@ -40,6 +47,23 @@ TEST(SystemConfig, TheDumpReadsBackToTheSameConfiguration) {
   system::SystemConfig from_json;
   system::applyConfigJson(system::configToJson(changed), from_json, "run.json");
   EXPECT_EQ(system::configToJson(from_json), system::configToJson(changed));
+}
+
+TEST(SystemConfig, TheStagesOwnSettingsAreKeys) {
+  system::SystemConfig c;
+  system::applyConfigYaml("tracker:\n  huber_k: 2.5\nrecovery:\n  reinit_after_s: 1.5\n  relocalisation: false\n"
+                          "graph:\n  bundle_window: 3\ncnn_depth:\n  first_relative_sigma: 0.3\n",
+                          c, "test.yaml");
+  EXPECT_FLOAT_EQ(c.odometry.tracker.huber_k, 2.5f);
+  EXPECT_DOUBLE_EQ(c.odometry.recovery.reinit_after_s, 1.5);
+  EXPECT_FALSE(c.odometry.recovery.relocalisation);
+  EXPECT_EQ(c.graph_tuning.bundle_window, 3);
+  EXPECT_DOUBLE_EQ(c.cnn_depth.first_relative_sigma, 0.3);
+  // The dump lists them with their defaults; a float prints as its shortest decimal in run.json too.
+  const std::string dump = system::configToYaml(system::SystemConfig{});
+  EXPECT_NE(dump.find("tracker:\n  huber_k: 1.5\n"), std::string::npos) << dump;
+  EXPECT_NE(dump.find("  min_usable_share: 0.4\n"), std::string::npos) << dump;
+  EXPECT_EQ(system::configToJson(system::SystemConfig{})["tracker"]["min_usable_share"].dump(), "0.4");
 }
 
 TEST(SystemConfig, KeysNotGivenKeepTheirValues) {

@@ -12,6 +12,7 @@
 #include "cnnslam/synth/sequence_writer.h"
 #include "cnnslam/system/keyframe_maps.h"
 #include "cnnslam/system/model_builder.h"
+#include "cnnslam/system/system_config.h"
 #include "cnnslam/util/error.h"
 
 using namespace cnnslam;
@@ -81,6 +82,32 @@ TEST(System, ARenderedSequenceTrackedThroughTheFacade) {
   EXPECT_TRUE(report.contains("global_model"));
   EXPECT_EQ(slam.finish(), "");  // idempotent
   EXPECT_THROW(slam.track(seq.front()), Error);  // after finish()
+}
+
+TEST(System, TheStagesOwnSettingsFromAConfigurationReachThem) {
+  // The same render with every tracked pose held to a camera that cannot move: from the file's
+  // recovery.max_translation_per_frame, the odometry refuses frames it tracks by default.
+  synth::SynthOptions o;
+  o.width = 320;
+  o.height = 240;
+  const auto seq = renders(30);
+  system::SystemInput input;
+  input.has_depth = true;
+  const auto lost = [&](const std::string& yaml) {
+    system::SystemConfig config;
+    config.depth_source = "simulated";
+    config.sequential = true;
+    config.graph = false;
+    system::applyConfigYaml(yaml, config, "test.yaml");
+    system::System slam(synth::synthCamera(o), config, input);
+    for (const auto& f : seq) slam.track(f);
+    EXPECT_EQ(slam.finish(), "");
+    return slam.stats().lost_frames;
+  };
+  EXPECT_EQ(lost(""), 0);
+  EXPECT_GE(lost("recovery:\n  max_translation_per_frame: 1.0e-7\n  max_rotation_deg_per_frame: 1.0e-6\n"
+                 "  relocalisation: false\n"),
+            10);
 }
 
 TEST(System, ConfigurationsItCannotRunAreErrorsNamingTheSetting) {

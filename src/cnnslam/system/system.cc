@@ -90,7 +90,7 @@ System::System(const camera::PinholeCamera& input_camera, SystemConfig config, S
   }
   if (mode_ == "simulated" && !input_.has_depth)
     throw Error(what + ": --depth-source simulated degrades the dataset's exact depth, and this input has none");
-  CnnDepthSettings cnn_settings;
+  CnnDepthSettings cnn_settings = c.cnn_depth;
   cnn_settings.propagate = c.propagation;
   cnn_settings.consistency_uncertainty = c.consistency_uncertainty;
   if (mode_ == "cnn") {
@@ -115,7 +115,7 @@ System::System(const camera::PinholeCamera& input_camera, SystemConfig config, S
     spdlog::info("segmentation network: {} ({} classes)", segmenter_->card().name, segmenter_->classNames().size());
   }
 
-  OdometrySettings settings;
+  OdometrySettings settings = c.odometry;
   settings.width = c.width;
   settings.height = c.height;
   settings.pyramid_levels = c.levels;
@@ -137,13 +137,13 @@ System::System(const camera::PinholeCamera& input_camera, SystemConfig config, S
   model_worker_ = std::make_unique<publish::AsyncSink>(*model_, "global model");
   sinks_.add(model_worker_.get());
   if (c.graph) {
-    KeyframeGraphSettings graph_settings;
+    KeyframeGraphSettings graph_settings = c.graph_tuning;
     // A relative network's map can drift in scale; metric depth (a metric network, the sensor) cannot.
     graph_settings.optimise_scale = !metric_map_;
     graph_settings.loop_closure = c.loops;
     // Rotations from features beat direct tracking's only on a network's depth, which bends them; with the
     // sensor's depth the tracking's are better (RGB-D on 7-Scenes: 0.040 m ATE with them, 0.033 m without).
-    graph_settings.feature_rotations = mode_ == "cnn";
+    graph_settings.feature_rotations = graph_settings.feature_rotations && mode_ == "cnn";
     // The bundle adjustment where depth is an estimate; with the sensor's it only adds noise (RGB-D on
     // 7-Scenes: ATE Sim(3) 0.038 m with it, 0.033 m without).
     if (!c.bundle || mode_ == "sensor") graph_settings.bundle_window = 0;

@@ -26,6 +26,8 @@
 #include "cnnslam/geometry/sim3.h"
 #include "cnnslam/publish/output_sink.h"
 #include "cnnslam/publish/recorder.h"
+#include "cnnslam/system/cnn_depth_source.h"
+#include "cnnslam/system/keyframe_graph.h"
 #include "cnnslam/system/odometry.h"
 #include "cnnslam/tracking/keyframe_policy.h"
 
@@ -67,6 +69,13 @@ struct SystemConfig {
   bool depth_correction = true;  // key-frame depth corrected by the bundle adjustment's points
   int width = 320, height = 240, levels = 4;  // processing resolution and pyramid levels
   tracking::KeyframePolicy keyframes;
+  // The stages' own settings, with their defaults (each documented where it is declared). The mode presets
+  // come on top: the processing size, key-frame policy, background network and refinement switch above
+  // replace odometry's; in the monocular mode with a network the graph's view_candidates is 0 and its
+  // feature_rotations is kept, elsewhere feature_rotations is off; with sensor depth the bundle window is 0.
+  OdometrySettings odometry;
+  CnnDepthSettings cnn_depth;
+  KeyframeGraphSettings graph_tuning;
 };
 
 // What the system needs to know of its input beyond the camera.

@@ -16,11 +16,14 @@ namespace cnnslam::system {
 namespace fs = std::filesystem;
 
 namespace {
-using Field = std::variant<std::string*, int*, double*, bool*>;
+using Field = std::variant<std::string*, int*, double*, float*, bool*>;
 
 // Every setting by its dotted key, in the dump's order. One list, so that the dump, the reader and the
 // run.json echo cannot disagree.
 std::vector<std::pair<std::string, Field>> fields(SystemConfig& c) {
+  KeyframeGraphSettings& g = c.graph_tuning;
+  OdometrySettings& o = c.odometry;
+  tracking::TrackerSettings& t = c.odometry.tracker;
   return {
       {"depth_source", &c.depth_source},
       {"model", &c.model},
@@ -37,10 +40,84 @@ std::vector<std::pair<std::string, Field>> fields(SystemConfig& c) {
       {"graph.loops", &c.loops},
       {"graph.bundle", &c.bundle},
       {"graph.depth_correction", &c.depth_correction},
+      // The key-frame graph's own settings (keyframe_graph.h).
+      {"graph.view_candidates", &g.view_candidates},
+      {"graph.view_max_distance", &g.view_max_distance},
+      {"graph.view_max_angle_deg", &g.view_max_angle_deg},
+      {"graph.loop_min_separation", &g.loop_min_separation},
+      {"graph.tracking_sigma_translation", &g.tracking_sigma_translation},
+      {"graph.tracking_sigma_rotation", &g.tracking_sigma_rotation},
+      {"graph.tracking_sigma_log_scale", &g.tracking_sigma_log_scale},
+      {"graph.view_sigma_translation", &g.view_sigma_translation},
+      {"graph.view_sigma_rotation", &g.view_sigma_rotation},
+      {"graph.view_sigma_log_scale", &g.view_sigma_log_scale},
+      {"graph.loop_sigma_translation", &g.loop_sigma_translation},
+      {"graph.loop_sigma_rotation", &g.loop_sigma_rotation},
+      {"graph.loop_sigma_log_scale", &g.loop_sigma_log_scale},
+      {"graph.reinit_sigma", &g.reinit_sigma},
+      {"graph.view_max_reciprocal_translation", &g.view_max_reciprocal_translation},
+      {"graph.view_max_reciprocal_rotation_deg", &g.view_max_reciprocal_rotation_deg},
+      {"graph.max_log_scale_inconsistency", &g.max_log_scale_inconsistency},
+      {"graph.loop_max_rotation_from_graph_deg", &g.loop_max_rotation_from_graph_deg},
+      {"graph.align_min_usable_share", &g.align_min_usable_share},
+      {"graph.align_max_residual_rms", &g.align_max_residual_rms},
+      {"graph.align_finest_level", &g.align_finest_level},
+      {"graph.feature_rotations", &g.feature_rotations},
+      {"graph.feature_rotation_neighbours", &g.feature_rotation_neighbours},
+      {"graph.feature_min_inliers", &g.feature_min_inliers},
+      {"graph.feature_max_deviation_deg", &g.feature_max_deviation_deg},
+      {"graph.feature_sigma_rotation", &g.feature_sigma_rotation},
+      {"graph.rotation_edge_sigma_loose", &g.rotation_edge_sigma_loose},
+      {"graph.bundle_window", &g.bundle_window},
+      {"graph.bundle_max_rotation_from_pair_deg", &g.bundle_max_rotation_from_pair_deg},
+      {"graph.bundle_fixed", &g.bundle_fixed},
+      {"graph.bundle_loops", &g.bundle_loops},
+      {"graph.bundle_min_inliers", &g.bundle_min_inliers},
+      {"graph.bundle_min_scale_samples", &g.bundle_min_scale_samples},
+      {"graph.bundle_sigma_translation", &g.bundle_sigma_translation},
+      {"graph.bundle_sigma_rotation", &g.bundle_sigma_rotation},
+      {"graph.bundle_sigma_log_scale", &g.bundle_sigma_log_scale},
+      {"graph.queue_capacity", &g.queue_capacity},
       {"keyframes.max_relative_translation", &c.keyframes.max_relative_translation},
       {"keyframes.max_rotation_deg", &c.keyframes.max_rotation_deg},
       {"keyframes.min_overlap", &c.keyframes.min_overlap},
       {"keyframes.max_residual_growth", &c.keyframes.max_residual_growth},
+      {"keyframes.max_pending_frames", &o.max_pending_frames},
+      // Direct tracking (tracking/direct_tracker.h) and its points (tracking/reference_frame.h).
+      {"tracker.huber_k", &t.huber_k},
+      {"tracker.image_noise_sigma", &t.image_noise_sigma},
+      {"tracker.estimate_brightness", &t.estimate_brightness},
+      {"tracker.brightness_sigma_a", &t.brightness_sigma_a},
+      {"tracker.brightness_sigma_b", &t.brightness_sigma_b},
+      {"tracker.convergence_eps", &t.convergence_eps},
+      {"tracker.lambda_initial", &t.lambda_initial},
+      {"tracker.min_usable_share", &t.min_usable_share},
+      {"tracker.max_residual_rms", &t.max_residual_rms},
+      {"tracker.max_residual_ratio", &t.max_residual_ratio},
+      {"tracker.min_hessian_condition", &t.min_hessian_condition},
+      {"selection.min_gradient", &o.selection.min_gradient},
+      {"selection.max_points_level0", &o.selection.max_points_level0},
+      {"selection.min_points", &o.selection.min_points},
+      {"selection.max_depth_jump", &o.selection.max_depth_jump},
+      // What the odometry does when tracking fails (system/odometry.h).
+      {"recovery.recent_keyframes", &o.recovery_keyframes},
+      {"recovery.max_translation_per_frame", &o.max_translation_per_frame},
+      {"recovery.max_rotation_deg_per_frame", &o.max_rotation_deg_per_frame},
+      {"recovery.motion_hypotheses", &o.recovery.motion_hypotheses},
+      {"recovery.hypothesis_rotation_deg", &o.recovery.hypothesis_rotation_deg},
+      {"recovery.hypotheses_tracked", &o.recovery.hypotheses_tracked},
+      {"recovery.duplicate_max_difference", &o.recovery.duplicate_max_difference},
+      {"recovery.relocalisation", &o.recovery.relocalisation},
+      {"recovery.relocalise_max_translation", &o.recovery.relocalise_max_translation},
+      {"recovery.relocalise_max_rotation_deg", &o.recovery.relocalise_max_rotation_deg},
+      {"recovery.reinit_after_s", &o.recovery.reinit_after_s},
+      {"recovery.reinit_after_frames", &o.recovery.reinit_after_frames},
+      {"refinement.stride", &o.refinement.stride},
+      {"refinement.rebuild_every", &o.refinement.rebuild_every},
+      // Monocular key-frame depth (system/cnn_depth_source.h).
+      {"cnn_depth.first_relative_sigma", &c.cnn_depth.first_relative_sigma},
+      {"cnn_depth.min_relative_sigma", &c.cnn_depth.min_relative_sigma},
+      {"cnn_depth.sigma_p2", &c.cnn_depth.sigma_p2},
   };
 }
 
@@ -50,7 +127,7 @@ std::string typeName(const Field& f) {
         using T = std::remove_pointer_t<decltype(p)>;
         if constexpr (std::is_same_v<T, std::string>) return "a string";
         else if constexpr (std::is_same_v<T, int>) return "an integer";
-        else if constexpr (std::is_same_v<T, double>) return "a number";
+        else if constexpr (std::is_same_v<T, double> || std::is_same_v<T, float>) return "a number";
         else return "true or false";
       },
       f);
@@ -76,7 +153,7 @@ void setFromYaml(const std::string& key, const Field& field, const YAML::Node& v
         [&](auto* p) {
           using T = std::remove_pointer_t<decltype(p)>;
           const T value = v.as<T>();
-          if constexpr (std::is_same_v<T, double>)
+          if constexpr (std::is_same_v<T, double> || std::is_same_v<T, float>)
             if (!std::isfinite(value)) throw bad();
           *p = value;
         },
@@ -168,7 +245,7 @@ std::string configToYaml(const SystemConfig& config) {
             const auto r = std::to_chars(buf, buf + sizeof buf, *p);
             std::string v(buf, r.ptr);
             // A whole number stays a float for a float key (10.0, not 10), so the file says its type.
-            if constexpr (std::is_same_v<T, double>)
+            if constexpr (std::is_same_v<T, double> || std::is_same_v<T, float>)
               if (v.find_first_of(".eEn") == std::string::npos) v += ".0";
             return v;
           }
@@ -187,7 +264,19 @@ nlohmann::json configToJson(const SystemConfig& config) {
     path += key;
     std::replace(path.begin(), path.end(), '.', '/');
     const nlohmann::json::json_pointer ptr(path);
-    std::visit([&](auto* p) { j[ptr] = *p; }, field);
+    std::visit(
+        [&](auto* p) {
+          using T = std::remove_pointer_t<decltype(p)>;
+          if constexpr (std::is_same_v<T, float>) {
+            // The float's shortest decimal (0.4, not 0.4000000059604645), which reads back to the same float.
+            char buf[32];
+            const auto r = std::to_chars(buf, buf + sizeof buf, *p);
+            j[ptr] = std::stod(std::string(buf, r.ptr));
+          } else {
+            j[ptr] = *p;
+          }
+        },
+        field);
   }
   return j;
 }
