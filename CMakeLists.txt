@@ -42,6 +42,7 @@ find_package(CLI11 REQUIRED)
 find_package(TBB REQUIRED)
 find_package(Ceres 2 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # SHA-256 of the networks' weights
 # The browser viewer's server: Debian's cpp-httplib (a shared library and its header; pkg-config only).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)

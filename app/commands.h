@@ -14,5 +14,6 @@ void registerRun(CLI::App& root);      // cmd_run.cc: the pipeline on a dataset,
 void registerPredict(CLI::App& root);  // cmd_predict.cc: the depth / segmentation networks on images
 void registerView(CLI::App& root);     // cmd_view.cc: a headless picture of a model file
 void registerConfig(CLI::App& root);   // cmd_config.cc: the configuration as YAML
+void registerModels(CLI::App& root);   // cmd_models.cc: the networks' cards and weights
 
 }  // namespace cnnslam::app

@@ -2,6 +2,7 @@
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <string>
 
@@ -16,9 +17,14 @@ int main(int argc, char** argv) {
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, off")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}))
       ->capture_default_str();
+  std::string model_dir;
+  app.add_option("--model-dir", model_dir, "Folder searched first for the networks' weights (as $CNNSLAM_MODELS)");
   // Global options anywhere on the line: `cnnslam run ... --log-level warn` as well as before the subcommand.
   app.fallthrough();
-  app.parse_complete_callback([&] { spdlog::set_level(spdlog::level::from_str(log_level)); });
+  app.parse_complete_callback([&] {
+    spdlog::set_level(spdlog::level::from_str(log_level));
+    if (!model_dir.empty()) ::setenv("CNNSLAM_MODELS", model_dir.c_str(), 1);
+  });
 
   cnnslam::app::registerSynth(app);
   cnnslam::app::registerEval(app);
@@ -28,6 +34,7 @@ int main(int argc, char** argv) {
   cnnslam::app::registerPredict(app);
   cnnslam::app::registerView(app);
   cnnslam::app::registerConfig(app);
+  cnnslam::app::registerModels(app);
 
   try {
     app.parse(argc, argv);

@@ -6,6 +6,10 @@ name: espnet-cityscapes
 task: segmentation
 weights: espnet_p_2_q_8.onnx
 shared_folder: espnet-cityscapes
+sha256: da5213cf9bac66ed96abeea28d1ffc530b106fbb74890e4af7fc9dfcefc2c051
+size_bytes: 1517989
+origin: >-
+  sacmehta/ESPNet (Mehta et al., ECCV 2018), pretrained/decoder/espnet_p_2_q_8.pth, exported to ONNX (opset 11) with PyTorch 1.13
 input:
   width: 512
   height: 256

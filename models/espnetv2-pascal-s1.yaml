@@ -4,6 +4,10 @@ name: espnetv2-pascal-s1
 task: segmentation
 weights: espnetv2_s1.0_pascal_384x384.onnx
 shared_folder: espnetv2-pascal
+sha256: 9164e12bdaa033ce0572f4dcc8dbd098583dacbb16eb24eabef2c45178dca0b8
+size_bytes: 1761729
+origin: >-
+  sacmehta/EdgeNets (Mehta et al., CVPR 2019), model_zoo/espnetv2/espnetv2_s_1.0_pascal_384x384.pth, exported to ONNX (opset 11) with PyTorch 1.13 (adaptive average pooling replaced by an exact equivalent)
 input:
   width: 384          # fixed input size
   height: 384

@@ -4,6 +4,10 @@ name: espnetv2-pascal-s2
 task: segmentation
 weights: espnetv2_s2.0_pascal_384x384.onnx
 shared_folder: espnetv2-pascal
+sha256: 113c797278ec0bb693aea1ea305c06a2244bb32e4a62e149aa1f705f0fe2d576
+size_bytes: 3987258
+origin: >-
+  sacmehta/EdgeNets (Mehta et al., CVPR 2019), model_zoo/espnetv2/espnetv2_s_2.0_pascal_384x384.pth, exported to ONNX (opset 11) with PyTorch 1.13 (adaptive average pooling replaced by an exact equivalent)
 input:
   width: 384          # fixed input size
   height: 384

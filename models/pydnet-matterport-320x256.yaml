@@ -9,6 +9,10 @@ name: pydnet-matterport-320x256
 task: depth
 weights: pydnet_matterport_640x448.onnx
 shared_folder: pydnet-matterport
+sha256: b3f15fe26aeba9ef10a38e43a2b26f6dc68041993d0b6cb09a6542eea676a41c
+size_bytes: 7942476
+origin: >-
+  FilippoAleotti/mobilePydnet (Aleotti et al., Sensors 2021), Android/app/src/main/assets/optimized_pydnet++.tflite at commit 0fc3030, converted from TFLite to ONNX (opset 11) and checked against a TFLite runtime (correlation 0.99999996)
 input:
   width: 320
   height: 256

@@ -15,3 +15,10 @@ if(TARGET cnnslam_cli AND EXISTS /usr/bin/python3)
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_signals.py ${PROJECT_BINARY_DIR})
   set_tests_properties(CliRun.SignalsAtEveryPhase PROPERTIES TIMEOUT 300)
 endif()
+# Getting the networks' weights: where they were looked for, models fetch into the cache, checksums.
+if(TARGET cnnslam_cli AND EXISTS /usr/bin/python3)
+  add_test(NAME CliModels.FetchIntoTheCacheAndChecksums
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_models.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+                   ${PROJECT_SOURCE_DIR}/../shared)
+  set_tests_properties(CliModels.FetchIntoTheCacheAndChecksums PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+endif()

@@ -6,6 +6,7 @@
 #include <cstdlib>
 
 #include "cnnslam/util/atomic_file.h"
+#include "cnnslam/util/sha256.h"
 #include "cnnslam/util/error.h"
 
 namespace cnnslam::cnn {
@@ -71,19 +72,7 @@ struct Reader {
   }
 };
 
-std::optional<fs::path> findWeights(const fs::path& card, const std::string& weights, const std::string& folder) {
-  std::vector<fs::path> candidates;
-  const fs::path w(weights);
-  if (w.is_absolute()) {
-    candidates.push_back(w);
-  } else {
-    const fs::path card_dir = card.parent_path().empty() ? fs::path(".") : card.parent_path();
-    candidates.push_back(card_dir / w);
-    const fs::path name = w.filename();
-    candidates.push_back(card_dir / ".." / ".." / "shared" / "models" / folder / name);
-    candidates.push_back(fs::path("..") / "shared" / "models" / folder / name);
-    if (const char* env = std::getenv("CNNSLAM_SHARED_DIR")) candidates.push_back(fs::path(env) / "models" / folder / name);
-  }
+std::optional<fs::path> firstFile(const std::vector<fs::path>& candidates) {
   for (const auto& c : candidates) {
     std::error_code ec;
     if (fs::is_regular_file(c, ec)) return fs::weakly_canonical(c, ec);
@@ -91,6 +80,16 @@ std::optional<fs::path> findWeights(const fs::path& card, const std::string& wei
   return std::nullopt;
 }
 
+std::string searchedList(const std::vector<fs::path>& searched) {
+  std::string s;
+  for (const auto& p : searched) s += (s.empty() ? "" : ", ") + p.string();
+  return s;
+}
+
+std::string optionalText(const YAML::Node& root, const char* key) {
+  const YAML::Node n = root[key];
+  return n && n.IsScalar() ? n.as<std::string>() : std::string();
+}
 }  // namespace
 
 const char* toString(Task task) { return task == Task::Depth ? "depth" : "segmentation"; }
@@ -123,9 +122,24 @@ ModelCard parseModelCard(const std::string& yaml_text, const fs::path& card_path
 
     const std::string weights = r.text(r.require(root, "weights", "weights"), "weights");
     const std::string folder = root["shared_folder"] ? r.text(root["shared_folder"], "shared_folder") : c.name;
-    const auto found = findWeights(card_path, weights, folder);
-    if (!found) r.fail("weights", "file '" + weights + "' not found (next to the card or in ../shared/models/" + folder + "/)");
+    if (root["sha256"]) c.weights_sha256 = r.text(root["sha256"], "sha256");
+    if (root["size_bytes"]) {
+      const double size = r.number(root["size_bytes"], "size_bytes");
+      if (size != std::floor(size) || size < 1 || size > 1e12) r.fail("size_bytes", "expected a whole number of bytes");
+      c.weights_size = static_cast<std::uintmax_t>(size);
+    }
+    c.origin = optionalText(root, "origin");
+    const std::vector<fs::path> searched = weightSearchPaths(card_path, weights, folder);
+    const auto found = firstFile(searched);
+    if (!found)
+      r.fail("weights", "file '" + weights + "' not found; looked in " + searchedList(searched) +
+                            ". Get it with: cnnslam models fetch --from DIR_OR_URL (docs/models.md)");
     c.weights = *found;
+    WeightsInfo info;
+    info.sha256 = c.weights_sha256;
+    info.size = c.weights_size;
+    if (const std::string problem = checkWeights(info, c.weights); !problem.empty())
+      r.fail("weights", c.weights.string() + ": " + problem);
 
     const YAML::Node in = r.require(root, "input", "input");
     c.input_width = r.positiveInt(r.require(in, "width", "input.width"), "input.width");
@@ -203,6 +217,76 @@ ModelCard parseModelCard(const std::string& yaml_text, const fs::path& card_path
 
 ModelCard loadModelCard(const fs::path& card_file) {
   return parseModelCard(util::readTextFile(card_file, "model card"), card_file);
+}
+
+fs::path modelCacheDir() {
+  if (const char* env = std::getenv("CNNSLAM_CACHE"); env && *env) return fs::path(env);
+  if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg && *xdg) return fs::path(xdg) / "cnnslam" / "models";
+  if (const char* home = std::getenv("HOME"); home && *home) return fs::path(home) / ".cache" / "cnnslam" / "models";
+  return fs::path(".cache") / "cnnslam" / "models";
+}
+
+std::vector<fs::path> weightSearchPaths(const fs::path& card, const std::string& weights, const std::string& folder) {
+  std::vector<fs::path> candidates;
+  const fs::path w(weights);
+  if (w.is_absolute()) return {w};
+  const fs::path name = w.filename();
+  if (const char* dir = std::getenv("CNNSLAM_MODELS"); dir && *dir) {
+    candidates.push_back(fs::path(dir) / folder / name);
+    candidates.push_back(fs::path(dir) / name);
+  }
+  const fs::path card_dir = card.parent_path().empty() ? fs::path(".") : card.parent_path();
+  candidates.push_back(card_dir / w);
+  candidates.push_back(card_dir / ".." / ".." / "shared" / "models" / folder / name);
+  candidates.push_back(fs::path("..") / "shared" / "models" / folder / name);
+  if (const char* env = std::getenv("CNNSLAM_SHARED_DIR"); env && *env)
+    candidates.push_back(fs::path(env) / "models" / folder / name);
+  candidates.push_back(modelCacheDir() / folder / name);
+  return candidates;
+}
+
+WeightsInfo describeWeights(const fs::path& card_file) {
+  const std::string text = util::readTextFile(card_file, "model card");
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw Error(card_file, std::string("not valid YAML: ") + e.msg);
+  }
+  if (!root.IsMap()) throw Error(card_file, "expected a YAML map (a model card)");
+  WeightsInfo info;
+  info.card_path = card_file;
+  info.name = optionalText(root, "name");
+  info.weights = optionalText(root, "weights");
+  if (info.name.empty() || info.weights.empty()) throw Error(card_file, "a model card needs 'name' and 'weights'");
+  info.task = optionalText(root, "task");
+  info.folder = root["shared_folder"] ? optionalText(root, "shared_folder") : info.name;
+  info.sha256 = optionalText(root, "sha256");
+  info.origin = optionalText(root, "origin");
+  info.url = optionalText(root, "url");
+  info.licence = optionalText(root, "licence");
+  try {
+    if (root["size_bytes"]) info.size = root["size_bytes"].as<std::uintmax_t>();
+  } catch (const YAML::Exception&) {
+    throw Error(card_file, "field 'size_bytes': expected a whole number of bytes");
+  }
+  info.searched = weightSearchPaths(card_file, info.weights, info.folder);
+  info.found = firstFile(info.searched);
+  return info;
+}
+
+std::string checkWeights(const WeightsInfo& info, const fs::path& file) {
+  std::error_code ec;
+  const std::uintmax_t size = fs::file_size(file, ec);
+  if (ec) return "cannot read its size: " + ec.message();
+  if (info.size && size != info.size)
+    return "is " + std::to_string(size) + " bytes, the card says " + std::to_string(info.size) +
+           " (a partial download, or another file?)";
+  if (!info.sha256.empty()) {
+    const std::string sum = util::sha256File(file);
+    if (sum != info.sha256) return "SHA-256 " + sum + " differs from the card's " + info.sha256 + " (another file?)";
+  }
+  return "";
 }
 
 std::filesystem::path resolveModelCardPath(const std::string& card) {

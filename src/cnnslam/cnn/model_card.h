@@ -2,6 +2,7 @@
 // A model card: one YAML file describing a network (what it expects, what it outputs, where its weights are),
 // so a network is swapped by writing a card, not code. The weights are referenced by path, never copied.
 #include <array>
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -22,7 +23,10 @@ struct ModelCard {
   std::filesystem::path card_path;  // the card file (for messages)
   std::string name;
   Task task = Task::Depth;
-  std::filesystem::path weights;  // resolved, existing file
+  std::filesystem::path weights;  // resolved, existing file (checked against weights_sha256 / _size when given)
+  std::string weights_sha256;     // as sha256sum prints it; "" = not given
+  std::uintmax_t weights_size = 0;  // bytes; 0 = not given
+  std::string origin;             // where the weights come from (upstream project, file, conversion)
   // Input: the image is resized to input_width x input_height, converted to `channel_order`, and each channel
   // becomes (value * scale - mean[c]) / std[c], c in the network's channel order, value in 0..255.
   int input_width = 0, input_height = 0;
@@ -57,6 +61,28 @@ ModelCard loadModelCard(const std::filesystem::path& card_file);
 std::filesystem::path resolveModelCardPath(const std::string& card);
 // The same from YAML text; `card_path` is used for messages and to resolve relative weights.
 ModelCard parseModelCard(const std::string& yaml_text, const std::filesystem::path& card_path);
+
+// The user's cache of fetched weights: $CNNSLAM_CACHE, else $XDG_CACHE_HOME/cnnslam/models, else
+// ~/.cache/cnnslam/models; weights sit in <cache>/<shared_folder>/<file>, as in ../shared/models.
+std::filesystem::path modelCacheDir();
+// Where a card's weights file is looked for, in order: as given when absolute; $CNNSLAM_MODELS (what
+// --model-dir sets) /<folder>/<file> and /<file>; next to the card; ../shared/models/<folder>/ beside the
+// project and beside the current folder; $CNNSLAM_SHARED_DIR/models/<folder>/; the cache.
+std::vector<std::filesystem::path> weightSearchPaths(const std::filesystem::path& card_file,
+                                                     const std::string& weights, const std::string& folder);
+
+// What a card says about its weights, and where they are, without loading the network (cnnslam models).
+struct WeightsInfo {
+  std::filesystem::path card_path;
+  std::string name, task, weights, folder, sha256, origin, url, licence;
+  std::uintmax_t size = 0;
+  std::vector<std::filesystem::path> searched;
+  std::optional<std::filesystem::path> found;  // the first of `searched` that is a file
+};
+// Throws cnnslam::Error naming the card if it cannot be read or lacks name / weights.
+WeightsInfo describeWeights(const std::filesystem::path& card_file);
+// "" when `file` has the card's size and SHA-256 (those it gives), else what differs.
+std::string checkWeights(const WeightsInfo& info, const std::filesystem::path& file);
 
 const char* toString(Task task);
 const char* toString(DepthOutput kind);

@@ -75,6 +75,7 @@ System::System(const camera::PinholeCamera& input_camera, SystemConfig config, S
     try {
       network_ = std::make_unique<cnn::OnnxDepthPredictor>(cnn::loadModelCard(cnn::resolveModelCardPath(c.model)),
                                                            net_options);
+      if (mode_ == "auto") mode_reason_ = "auto: the depth network's weights were found: monocular";
       mode_ = "cnn";
     } catch (const Error& e) {
       // "auto" falls back to RGB-D when the default network cannot be loaded (its weights are not there, most
@@ -84,7 +85,10 @@ System::System(const camera::PinholeCamera& input_camera, SystemConfig config, S
         throw Error(std::string(e.what()) + " (monocular mode needs the depth network; give its card with --model, "
                     "or --depth-source sensor for a dataset with depth images)");
       }
-      spdlog::warn("no depth network ({}); running in RGB-D mode on the dataset's depth images", e.what());
+      mode_reason_ = std::string("auto: no depth network (") + e.what() +
+                     "); RGB-D on the dataset's depth images instead of monocular (cnnslam models says how to get the "
+                     "weights)";
+      spdlog::warn("{}", mode_reason_);
       mode_ = "sensor";
     }
   }
@@ -370,6 +374,7 @@ nlohmann::json System::report() const {
   nlohmann::json run;
   const OdometryStats& stats = odometry_->stats();
   run["depth_source"] = mode_;
+  if (!mode_reason_.empty()) run["depth_source_reason"] = mode_reason_;
   if (monocular())
     run["depth_network"] = {{"name", network_ ? network_->card().name : std::string("simulated")},
                             {"card", network_ ? network_->card().card_path.string() : std::string()},

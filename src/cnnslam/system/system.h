@@ -160,6 +160,7 @@ class System {
  private:
   SystemConfig config_;
   SystemInput input_;
+  std::string mode_reason_;  // why "auto" resolved as it did (run.json)
   std::string mode_;
   bool metric_map_ = false;
   std::unique_ptr<cnn::OnnxDepthPredictor> network_;
