@@ -102,7 +102,8 @@ const char* toString(DepthOutput kind) {
   return "?";
 }
 
-ModelCard parseModelCard(const std::string& yaml_text, const fs::path& card_path) {
+namespace {
+YAML::Node loadCardYaml(const std::string& yaml_text, const fs::path& card_path) {
   YAML::Node root;
   try {
     root = YAML::Load(yaml_text);
@@ -110,6 +111,12 @@ ModelCard parseModelCard(const std::string& yaml_text, const fs::path& card_path
     throw Error(card_path, std::string("not valid YAML: ") + e.msg);
   }
   if (!root.IsMap()) throw Error(card_path, "expected a YAML map (a model card)");
+  return root;
+}
+}  // namespace
+
+ModelCard parseModelCard(const std::string& yaml_text, const fs::path& card_path) {
+  const YAML::Node root = loadCardYaml(yaml_text, card_path);
   const Reader r{card_path};
   ModelCard c;
   c.card_path = card_path;
@@ -246,14 +253,7 @@ std::vector<fs::path> weightSearchPaths(const fs::path& card, const std::string&
 }
 
 WeightsInfo describeWeights(const fs::path& card_file) {
-  const std::string text = util::readTextFile(card_file, "model card");
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw Error(card_file, std::string("not valid YAML: ") + e.msg);
-  }
-  if (!root.IsMap()) throw Error(card_file, "expected a YAML map (a model card)");
+  const YAML::Node root = loadCardYaml(util::readTextFile(card_file, "model card"), card_file);
   WeightsInfo info;
   info.card_path = card_file;
   info.name = optionalText(root, "name");
