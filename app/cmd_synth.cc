@@ -31,7 +31,7 @@ void registerSynth(CLI::App& root) {
       ->capture_default_str();
   sub->add_option("--width", o.width, "Image width (px)")->capture_default_str();
   sub->add_option("--height", o.height, "Image height (px)")->capture_default_str();
-  sub->add_option("--fx", o.fx, "Focal length (px); default 525 * width / 640");
+  sub->add_option("--fx", o.fx, "Focal length (px); default 525 * width / 640")->check(CLI::PositiveNumber);
   sub->add_option("--textured", o.textured_fraction,
                   "Fraction of surfaces that are textured: 1 all, 0 none (texture-less)")
       ->capture_default_str();

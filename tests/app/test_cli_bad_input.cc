@@ -2,6 +2,7 @@
 // malformed or unsorted lists, a missing output folder. Each must end with exit code 1 (not a signal) and exactly
 // one line "cnnslam: error: <file>: <problem>" naming what is wrong; never a crash or a hang.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <cmath>
 #include <cstdio>
@@ -310,6 +311,27 @@ TEST(CliRun, ARunWithoutGroundTruthStillGetsItsTrajectoryPicture) {
   const auto r = runCli("run --no-progress --depth-source sensor --dataset " + q(root) + " --out " + q(dir / "out"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(readText(dir / "out" / "trajectory.svg").find("no ground truth"), std::string::npos);
+}
+
+TEST(CliView, AModelThatIsNotARegularFileIsRefusedNotRead) {
+  // A FIFO or a device would be read forever: refused before reading (timeout: a hang fails, not blocks).
+  test::TempDir dir("cnnslam_app");
+  const fs::path fifo = dir / "map.ply";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  for (const fs::path& p : {fifo, fs::path("/dev/zero"), dir.path()}) {
+    const auto r = test::runShell("timeout 20 '" + test::cliPath() + "' view --ply " + q(p) + " --out " +
+                                  q(dir / "shot.png") + " </dev/null");
+    expectCleanError(r, {p.string(), "not a regular file"});
+  }
+}
+
+TEST(CliSynth, AZeroFocalLengthIsAUsageErrorNotTheDefault) {
+  test::TempDir dir("cnnslam_app");
+  const auto r = runCli("synth --frames 2 --fx 0 --out " + q(dir / "s"));
+  EXPECT_NE(r.exit_code, 0) << r.output;
+  EXPECT_LT(r.exit_code, 128) << r.output;
+  EXPECT_NE(r.output.find("--fx"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "s" / "rgb.txt"));
 }
 
 TEST(CliInfo, GlobalOptionsGoAnywhereOnTheLine) {

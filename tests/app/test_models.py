@@ -66,4 +66,14 @@ with tempfile.TemporaryDirectory(prefix="cnnslam_models_") as tmp:
     code, out = cli("predict", "--model", bad, image, "--out", os.path.join(tmp, "p"))
     check(code == 1 and "SHA-256" in out and bad in out, f"a file that is not the card's is refused at load: {out.strip()[:200]}")
 
+    # Weights that are not a network: one line naming the card and the file, without OpenCV's own noise.
+    junk_card = os.path.join(cards, "junk.yaml")
+    open(os.path.join(cards, "junk.onnx"), "wb").write(b"garbage, not ONNX")
+    junk = "\n".join(line for line in text.splitlines() if not line.startswith(("sha256:", "size_bytes:")))
+    open(junk_card, "w").write(junk.replace("weights: pydnet_matterport_640x448.onnx", "weights: junk.onnx") + "\n")
+    code, out = cli("predict", "--model", junk_card, image, "--out", os.path.join(tmp, "p"))
+    lines = [line for line in out.splitlines() if line.strip()]
+    check(code == 1 and len(lines) == 1 and junk_card in out and "cannot load weights" in out
+          and "onnx_importer.cpp" not in out, f"weights that are not a network: one clean line: {lines[:3]}")
+
 finish()

@@ -24,12 +24,23 @@ cv::Mat makeInputBlob(const cv::Mat& bgr, const ModelCard& card) {
   return cv::dnn::blobFromImage(f, 1.0, cv::Size(), cv::Scalar(), /*swapRB=*/false, /*crop=*/false, CV_32F);
 }
 
+namespace {
+// OpenCV's own message (not its file:line prefix), on one line: what goes after "card: " in an error.
+std::string oneLine(const cv::Exception& e) {
+  std::string m = !e.err.empty() ? e.err : e.msg.empty() ? std::string(e.what()) : e.msg;
+  for (char& c : m)
+    if (c == '\n' || c == '\r') c = ' ';
+  return m;
+}
+}  // namespace
+
 OnnxNetwork::OnnxNetwork(ModelCard card, const OnnxOptions& options) : card_(std::move(card)) {
   if (options.threads > 0) cv::setNumThreads(options.threads);
   try {
     net_ = cv::dnn::readNetFromONNX(card_.weights.string());
   } catch (const cv::Exception& e) {
-    throw Error(card_.card_path, "cannot load weights " + card_.weights.string() + ": " + e.what());
+    throw Error(card_.card_path, "cannot load weights " + card_.weights.string() + " (not an ONNX network OpenCV "
+                                 "reads?): " + oneLine(e));
   }
   if (net_.empty()) throw Error(card_.card_path, "cannot load weights " + card_.weights.string());
   net_.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
@@ -45,7 +56,7 @@ cv::Mat OnnxNetwork::forward(const cv::Mat& bgr) {
   try {
     out = net_.forward().clone();  // the net reuses its buffers on the next forward
   } catch (const cv::Exception& e) {
-    throw Error(card_.card_path, std::string("network forward failed: ") + e.what());
+    throw Error(card_.card_path, "network forward failed (does the card's input size suit the network?): " + oneLine(e));
   }
   if (!shape_checked_) {
     const bool ok = out.dims == 4 && out.size[0] == 1 && out.size[1] == card_.output_channels &&

@@ -64,6 +64,10 @@ void writeModelPly(const std::filesystem::path& path, const std::vector<ModelPoi
 }
 
 std::vector<ModelPoint> readModelPly(const std::filesystem::path& path) {
+  // A FIFO or a device (/dev/zero) would be read forever: only regular files.
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw Error(path, "model file does not exist");
+  if (!std::filesystem::is_regular_file(path, ec)) throw Error(path, "not a regular file (a folder, FIFO or device?)");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(path, "cannot open");
   std::string line, header;
