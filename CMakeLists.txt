@@ -71,6 +71,10 @@ if(CNNSLAM_PYTHON AND NOT CNNSLAM_TSAN)
   endif()
 endif()
 
+if(NOT CNNSLAM_TSAN)
+  include(cmake/install.cmake)
+endif()
+
 if(CNNSLAM_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)

@@ -3,6 +3,7 @@
 # tests link only the modules they exercise, so one module builds on its own.
 # With CNNSLAM_STRICT=OFF (for a tree that others are editing) a module or test whose sources are not all
 # there yet is skipped with a warning instead of failing the configure; CI keeps the default ON.
+include(GNUInstallDirs)
 option(CNNSLAM_STRICT "Fail the configure on missing sources" ON)
 function(cnnslam_sources_present out)
   set(ok TRUE)
@@ -24,11 +25,13 @@ function(cnnslam_module name)
   set(target cnnslam_${name})
   if(M_SOURCES)
     add_library(${target} STATIC ${M_SOURCES})
-    target_include_directories(${target} PUBLIC ${PROJECT_SOURCE_DIR}/src)
+    target_include_directories(${target} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
+                                                $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
     target_link_libraries(${target} PUBLIC Eigen3::Eigen ${M_DEPS})
   else()
     add_library(${target} INTERFACE)
-    target_include_directories(${target} INTERFACE ${PROJECT_SOURCE_DIR}/src)
+    target_include_directories(${target} INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
+                                                   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
     target_link_libraries(${target} INTERFACE Eigen3::Eigen ${M_DEPS})
   endif()
   set_property(GLOBAL APPEND PROPERTY CNNSLAM_MODULES ${target})

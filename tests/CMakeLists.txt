@@ -13,3 +13,9 @@ foreach(dir util geometry camera image data io synth cnn eval depth tracking pub
     add_subdirectory(${dir})
   endif()
 endforeach()
+# cmake --install and a project of its own against the installed package.
+if(NOT CNNSLAM_TSAN)
+  add_test(NAME Install.PackageBuildsAProjectOfItsOwn
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(Install.PackageBuildsAProjectOfItsOwn PROPERTIES TIMEOUT 300)
+endif()

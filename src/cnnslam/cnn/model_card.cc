@@ -296,8 +296,12 @@ std::filesystem::path resolveModelCardPath(const std::string& card) {
   if (fs::exists(p, ec) || p.is_absolute()) return p;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   if (!ec) {
-    for (fs::path dir = exe.parent_path(); !dir.empty() && dir != dir.root_path(); dir = dir.parent_path())
+    // A build tree (build/app/cnnslam finds the project's models/) or an installed one (bin/cnnslam finds
+    // share/cnnslam/models/).
+    for (fs::path dir = exe.parent_path(); !dir.empty() && dir != dir.root_path(); dir = dir.parent_path()) {
       if (fs::exists(dir / p, ec)) return dir / p;
+      if (fs::exists(dir / "share" / "cnnslam" / p, ec)) return dir / "share" / "cnnslam" / p;
+    }
   }
   return p;
 }

@@ -56,7 +56,8 @@ struct ModelCard {
 // folder's parent), the current folder, and $CNNSLAM_SHARED_DIR/models/<shared_folder>/.
 ModelCard loadModelCard(const std::filesystem::path& card_file);
 // Where a card named on the command line is: as given when it exists (or is absolute), else relative to the
-// folders above the running executable (so build/app/cnnslam finds the project's models/); else as given,
+// folders above the running executable or their share/cnnslam/ (so build/app/cnnslam finds the project's
+// models/, an installed bin/cnnslam share/cnnslam/models/); else as given,
 // for loadModelCard to name in its error.
 std::filesystem::path resolveModelCardPath(const std::string& card);
 // The same from YAML text; `card_path` is used for messages and to resolve relative weights.

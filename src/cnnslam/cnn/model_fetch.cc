@@ -40,7 +40,11 @@ fs::path fetchWeights(const WeightsInfo& info, const std::string& from_arg) {
   fs::create_directories(dir, ec);
   if (!fs::is_directory(dir, ec)) throw Error(dir, "cannot create the model cache folder");
   const fs::path target = dir / name;
-  const fs::path tmp = dir / ("." + name.string() + ".tmp" + std::to_string(::getpid()) + "_0");
+  // A hidden temporary beside the target: a killed fetch never leaves a file under the weights' name. (Built
+  // with append: GCC 12 warns, wrongly, on this chain of string operator+.)
+  std::string tmp_name = ".";
+  tmp_name.append(name.string()).append(".tmp").append(std::to_string(::getpid())).append("_0");
+  const fs::path tmp = dir / tmp_name;
   std::vector<std::string> tried;
   bool got = false;
   if (isUrl(from)) {
