@@ -42,7 +42,8 @@ constexpr const char* kRunOutputs[] = {"trajectory.txt", "trajectory_odometry.tx
 
 RunOutcome runPipeline(const RunArgs& args) {
   // From here to the last file: a signal stops the run the same way whatever it is doing.
-  const util::StopSignals stop_signals;
+  util::StopSignals stop_signals;
+  stop_signals.keepUntilExit();  // the program ends with the run: a late signal must not kill it either
   spdlog::debug("run: SIGINT, SIGTERM and SIGHUP stop the run from here on, writing its outputs");
   const fs::path out(args.out);
   {

@@ -129,10 +129,12 @@ with tempfile.TemporaryDirectory(prefix="cnnslam_signals_") as tmp:
     out = os.path.join(tmp, "writing")
     run = Run(data, out, "--max-frames", "60")
     run.wait_for("cnnslam run: ")
-    for sig in (signal.SIGINT, signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
-        if run.proc.poll() is None:
-            run.proc.send_signal(sig)
-        time.sleep(0.02)
+    # Signals every 10 ms until the program has exited: the writes, the destructors and main's return.
+    sent = 0
+    while run.proc.poll() is None and sent < 3000:
+        run.proc.send_signal((signal.SIGINT, signal.SIGTERM, signal.SIGHUP)[sent % 3])
+        sent += 1
+        time.sleep(0.01)
     code = run.finish()
     check(code == 0, f"signals while writing: exit {code}")
     check_outputs("signals while writing", out, "completed")

@@ -43,6 +43,7 @@ StopSignals::StopSignals(const char* on_stop) {
 }
 
 StopSignals::~StopSignals() {
+  if (!restore_) return;
   for (int i = 0; i < 3; ++i) sigaction(kSignals[i], &previous_[i], nullptr);
 }
 

@@ -20,9 +20,13 @@ class StopSignals {
   static int signal();
   // "SIGINT", "SIGTERM", "SIGHUP" (or "signal N").
   static const char* name(int signal);
+  // The handlers stay after this object goes, until the process exits: a program whose outputs are written
+  // is not killed by a signal that arrives while it returns from main.
+  void keepUntilExit() { restore_ = false; }
 
  private:
   struct sigaction previous_[3];
+  bool restore_ = true;
 };
 
 }  // namespace cnnslam::util
