@@ -54,7 +54,7 @@ void registerModels(CLI::App& root) {
       if (!w.sha256.empty()) std::printf(", sha256 %s", w.sha256.c_str());
       std::printf("\n");
       if (w.found) {
-        const std::string problem = cnn::checkWeights(w, *w.found);
+        const std::string problem = cnn::checkWeights(w.sha256, w.size, *w.found);
         std::printf("  found: %s (%s)\n", w.found->string().c_str(),
                     problem.empty() ? (w.sha256.empty() ? "no checksum in the card" : "checksum ok")
                                     : ("WRONG FILE: " + problem).c_str());
@@ -75,7 +75,7 @@ void registerModels(CLI::App& root) {
     int failed = 0;
     for (const fs::path& card : cards(*fetch_named)) {
       const cnn::WeightsInfo w = cnn::describeWeights(card);
-      if (w.found && cnn::checkWeights(w, *w.found).empty()) {
+      if (w.found && cnn::checkWeights(w.sha256, w.size, *w.found).empty()) {
         std::printf("%s: already there: %s\n", w.name.c_str(), w.found->string().c_str());
         continue;
       }

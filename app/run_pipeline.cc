@@ -5,7 +5,6 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -264,6 +263,7 @@ RunOutcome runPipeline(const RunArgs& args) {
               stages["keyframe"]["total_s"].get<double>(), stages["pyramid"]["total_s"].get<double>(),
               stages["preprocess"]["total_s"].get<double>());
 
+  bool plotted_against_gt = false;
   try {
     if (dataset) {
       const system::RunEvaluation ev = system::evaluateRun(slam, *dataset);
@@ -286,6 +286,7 @@ RunOutcome runPipeline(const RunArgs& args) {
         eval::writeTrajectoryPlotSvg(out / "trajectory.svg", *plotted, ev.ground_truth,
                                      "cnnslam " + slam.mode() + " vs ground truth (" + eval::toString(shown) + ")");
         written.push_back("trajectory.svg");
+        plotted_against_gt = true;
       }
     }
   } catch (const std::exception& e) {
@@ -293,7 +294,7 @@ RunOutcome runPipeline(const RunArgs& args) {
     spdlog::error("evaluation: {}", e.what());
     run["evaluation_error"] = e.what();
   }
-  if (std::find(written.begin(), written.end(), "trajectory.svg") == written.end() && !slam.trajectory().empty())
+  if (!plotted_against_gt && !slam.trajectory().empty())
     output("trajectory.svg", [&] {
       util::writeTextAtomic(out / "trajectory.svg",
                             eval::trajectoryPlotSvg(slam.trajectory(), "cnnslam " + slam.mode() + " (no ground truth)"));

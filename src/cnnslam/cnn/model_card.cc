@@ -142,10 +142,7 @@ ModelCard parseModelCard(const std::string& yaml_text, const fs::path& card_path
       r.fail("weights", "file '" + weights + "' not found; looked in " + searchedList(searched) +
                             ". Get it with: cnnslam models fetch --from DIR_OR_URL (docs/models.md)");
     c.weights = *found;
-    WeightsInfo info;
-    info.sha256 = c.weights_sha256;
-    info.size = c.weights_size;
-    if (const std::string problem = checkWeights(info, c.weights); !problem.empty())
+    if (const std::string problem = checkWeights(c.weights_sha256, c.weights_size, c.weights); !problem.empty())
       r.fail("weights", c.weights.string() + ": " + problem);
 
     const YAML::Node in = r.require(root, "input", "input");
@@ -275,16 +272,16 @@ WeightsInfo describeWeights(const fs::path& card_file) {
   return info;
 }
 
-std::string checkWeights(const WeightsInfo& info, const fs::path& file) {
+std::string checkWeights(const std::string& sha256, std::uintmax_t expected_size, const fs::path& file) {
   std::error_code ec;
   const std::uintmax_t size = fs::file_size(file, ec);
   if (ec) return "cannot read its size: " + ec.message();
-  if (info.size && size != info.size)
-    return "is " + std::to_string(size) + " bytes, the card says " + std::to_string(info.size) +
+  if (expected_size && size != expected_size)
+    return "is " + std::to_string(size) + " bytes, the card says " + std::to_string(expected_size) +
            " (a partial download, or another file?)";
-  if (!info.sha256.empty()) {
+  if (!sha256.empty()) {
     const std::string sum = util::sha256File(file);
-    if (sum != info.sha256) return "SHA-256 " + sum + " differs from the card's " + info.sha256 + " (another file?)";
+    if (sum != sha256) return "SHA-256 " + sum + " differs from the card's " + sha256 + " (another file?)";
   }
   return "";
 }

@@ -82,8 +82,8 @@ struct WeightsInfo {
 };
 // Throws cnnslam::Error naming the card if it cannot be read or lacks name / weights.
 WeightsInfo describeWeights(const std::filesystem::path& card_file);
-// "" when `file` has the card's size and SHA-256 (those it gives), else what differs.
-std::string checkWeights(const WeightsInfo& info, const std::filesystem::path& file);
+// "" when `file` has the card's size and SHA-256 (those it gives: "" and 0 are not checked), else what differs.
+std::string checkWeights(const std::string& sha256, std::uintmax_t size, const std::filesystem::path& file);
 
 const char* toString(Task task);
 const char* toString(DepthOutput kind);

@@ -5,6 +5,7 @@
 
 #include <vector>
 
+#include "cnnslam/util/atomic_file.h"
 #include "cnnslam/util/error.h"
 
 namespace cnnslam::cnn {
@@ -40,11 +41,8 @@ fs::path fetchWeights(const WeightsInfo& info, const std::string& from_arg) {
   fs::create_directories(dir, ec);
   if (!fs::is_directory(dir, ec)) throw Error(dir, "cannot create the model cache folder");
   const fs::path target = dir / name;
-  // A hidden temporary beside the target: a killed fetch never leaves a file under the weights' name. (Built
-  // with append: GCC 12 warns, wrongly, on this chain of string operator+.)
-  std::string tmp_name = ".";
-  tmp_name.append(name.string()).append(".tmp").append(std::to_string(::getpid())).append("_0");
-  const fs::path tmp = dir / tmp_name;
+  // Checked before it replaces anything: a wrong or partial file never lands under the weights' name.
+  const fs::path tmp = util::temporarySibling(target);
   std::vector<std::string> tried;
   bool got = false;
   if (isUrl(from)) {
@@ -74,16 +72,11 @@ fs::path fetchWeights(const WeightsInfo& info, const std::string& from_arg) {
     fs::remove(tmp, ec);
     throw Error(info.card_path, "weights '" + name.string() + "' not found at " + list);
   }
-  if (const std::string problem = checkWeights(info, tmp); !problem.empty()) {
+  if (const std::string problem = checkWeights(info.sha256, info.size, tmp); !problem.empty()) {
     fs::remove(tmp, ec);
     throw Error(info.card_path, "the weights fetched from " + list + " are not the card's: " + problem);
   }
-  fs::rename(tmp, target, ec);
-  if (ec) {
-    std::error_code ignored;
-    fs::remove(tmp, ignored);
-    throw Error(target, "cannot move the fetched weights into place: " + ec.message());
-  }
+  util::commitTemporary(tmp, target);
   return target;
 }
 

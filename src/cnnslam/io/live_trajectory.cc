@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstring>
 
+#include "cnnslam/io/trajectory_tum.h"
 #include "cnnslam/util/error.h"
 
 namespace cnnslam::io {
@@ -16,7 +17,7 @@ LiveTrajectoryWriter::LiveTrajectoryWriter(const std::filesystem::path& path, co
     : path_(path), flush_every_s_(flush_every_s), last_flush_(std::chrono::steady_clock::now()) {
   fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd_ < 0) throw Error(path, std::string("cannot open for writing: ") + std::strerror(errno));
-  pending_ = "# " + header_comment + "\n# timestamp tx ty tz qx qy qz qw (camera-to-world)\n";
+  appendTumHeader(pending_, header_comment);
   flush();
 }
 
@@ -28,12 +29,7 @@ void LiveTrajectoryWriter::onFrame(const publish::FrameReport& r) {
   // trajectory decides about it).
   if (!(r.timestamp_s > last_timestamp_s_)) return;
   last_timestamp_s_ = r.timestamp_s;
-  const Eigen::Vector3d& t = r.T_w_c.translation();
-  const Eigen::Quaterniond q = r.T_w_c.quaternion();
-  char line[256];
-  const int n = std::snprintf(line, sizeof line, "%.6f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", r.timestamp_s, t.x(),
-                              t.y(), t.z(), q.x(), q.y(), q.z(), q.w());
-  if (n > 0 && n < static_cast<int>(sizeof line)) pending_.append(line, static_cast<size_t>(n));
+  appendTumLine(pending_, {r.timestamp_s, r.T_w_c});
   if (std::chrono::duration<double>(std::chrono::steady_clock::now() - last_flush_).count() >= flush_every_s_) flush();
 }
 

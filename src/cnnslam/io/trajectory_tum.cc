@@ -51,18 +51,24 @@ data::Trajectory readTrajectoryTum(const fs::path& path) {
   return parseTrajectoryTum(util::readTextFile(path, "trajectory file"), path.string());
 }
 
-std::string formatTrajectoryTum(const data::Trajectory& trajectory, const std::string& header_comment) {
-  std::string out;
+void appendTumHeader(std::string& out, const std::string& header_comment) {
   if (!header_comment.empty()) out += "# " + header_comment + "\n";
   out += "# timestamp tx ty tz qx qy qz qw (camera-to-world)\n";
+}
+
+void appendTumLine(std::string& out, const data::StampedPose& p) {
+  const Eigen::Vector3d& t = p.T_w_c.translation();
+  const Eigen::Quaterniond q = p.T_w_c.quaternion();
   char buf[256];
-  for (const auto& p : trajectory) {
-    const Eigen::Vector3d& t = p.T_w_c.translation();
-    const Eigen::Quaterniond q = p.T_w_c.quaternion();
-    std::snprintf(buf, sizeof(buf), "%.6f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", p.timestamp_s, t.x(), t.y(), t.z(),
-                  q.x(), q.y(), q.z(), q.w());
-    out += buf;
-  }
+  const int n = std::snprintf(buf, sizeof(buf), "%.6f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", p.timestamp_s, t.x(),
+                              t.y(), t.z(), q.x(), q.y(), q.z(), q.w());
+  if (n > 0 && n < static_cast<int>(sizeof buf)) out.append(buf, static_cast<size_t>(n));
+}
+
+std::string formatTrajectoryTum(const data::Trajectory& trajectory, const std::string& header_comment) {
+  std::string out;
+  appendTumHeader(out, header_comment);
+  for (const auto& p : trajectory) appendTumLine(out, p);
   return out;
 }
 

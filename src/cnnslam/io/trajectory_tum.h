@@ -17,5 +17,8 @@ data::Trajectory parseTrajectoryTum(const std::string& text, const std::string& 
 void writeTrajectoryTum(const std::filesystem::path& path, const data::Trajectory& trajectory,
                         const std::string& header_comment = "");
 std::string formatTrajectoryTum(const data::Trajectory& trajectory, const std::string& header_comment = "");
+// The pieces of it: the header (the comment, then the column line) and one pose's line, appended to `out`.
+void appendTumHeader(std::string& out, const std::string& header_comment);
+void appendTumLine(std::string& out, const data::StampedPose& pose);
 
 }  // namespace cnnslam::io

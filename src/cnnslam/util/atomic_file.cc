@@ -16,7 +16,14 @@ namespace cnnslam::util {
 namespace fs = std::filesystem;
 
 namespace {
-fs::path tempSibling(const fs::path& path) {
+void checkParent(const fs::path& path) {
+  const fs::path parent = path.has_parent_path() ? path.parent_path() : fs::path(".");
+  std::error_code ec;
+  if (!fs::is_directory(parent, ec)) throw Error(path, "output folder " + parent.string() + " does not exist");
+}
+}  // namespace
+
+fs::path temporarySibling(const fs::path& path) {
   static std::atomic<unsigned> counter{0};
   fs::path tmp = path;
   // Keep the extension last so image encoders still recognise it.
@@ -25,13 +32,7 @@ fs::path tempSibling(const fs::path& path) {
   return tmp;
 }
 
-void checkParent(const fs::path& path) {
-  const fs::path parent = path.has_parent_path() ? path.parent_path() : fs::path(".");
-  std::error_code ec;
-  if (!fs::is_directory(parent, ec)) throw Error(path, "output folder " + parent.string() + " does not exist");
-}
-
-void commit(const fs::path& tmp, const fs::path& path) {
+void commitTemporary(const fs::path& tmp, const fs::path& path) {
   std::error_code ec;
   fs::rename(tmp, path, ec);
   if (ec) {
@@ -40,11 +41,10 @@ void commit(const fs::path& tmp, const fs::path& path) {
     throw Error(path, "cannot move the finished file into place: " + ec.message());
   }
 }
-}  // namespace
 
 void writeFileAtomic(const fs::path& path, const std::function<void(std::ostream&)>& write) {
   checkParent(path);
-  const fs::path tmp = tempSibling(path);
+  const fs::path tmp = temporarySibling(path);
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw Error(path, "cannot open for writing (read-only folder?)");
@@ -64,7 +64,7 @@ void writeFileAtomic(const fs::path& path, const std::function<void(std::ostream
       throw Error(path, "write failed (disk full?)");
     }
   }
-  commit(tmp, path);
+  commitTemporary(tmp, path);
 }
 
 void writeTextAtomic(const fs::path& path, const std::string& text) {
@@ -74,7 +74,7 @@ void writeTextAtomic(const fs::path& path, const std::string& text) {
 void writeImageAtomic(const fs::path& path, const cv::Mat& image) {
   checkParent(path);
   if (image.empty()) throw Error(path, "refusing to write an empty image");
-  const fs::path tmp = tempSibling(path);
+  const fs::path tmp = temporarySibling(path);
   bool ok = false;
   try {
     // PNG at zlib level 1 rather than OpenCV's 3: the maps are written while the run goes on, and level 3
@@ -90,12 +90,12 @@ void writeImageAtomic(const fs::path& path, const cv::Mat& image) {
     fs::remove(tmp, ec);
     throw Error(path, "cannot write image (unsupported format for this image type, or folder not writable)");
   }
-  commit(tmp, path);
+  commitTemporary(tmp, path);
 }
 
 void copyFileAtomic(const fs::path& from, const fs::path& to) {
   checkParent(to);
-  const fs::path tmp = tempSibling(to);
+  const fs::path tmp = temporarySibling(to);
   std::error_code ec;
   fs::copy_file(from, tmp, fs::copy_options::overwrite_existing, ec);
   if (ec) {
@@ -103,7 +103,7 @@ void copyFileAtomic(const fs::path& from, const fs::path& to) {
     fs::remove(tmp, ignored);
     throw Error(to, "cannot copy " + from.string() + " here: " + ec.message());
   }
-  commit(tmp, to);
+  commitTemporary(tmp, to);
 }
 
 bool isTempFileName(const std::string& name) {

@@ -19,6 +19,12 @@ void writeImageAtomic(const std::filesystem::path& path, const cv::Mat& image);
 // A copy of `from` at `to`, through a temporary file.
 void copyFileAtomic(const std::filesystem::path& from, const std::filesystem::path& to);
 
+// The two halves of the writers above, for a writer that must check its file before it replaces the target
+// (a download): a fresh temporary name beside `path`, and the rename onto `path` (the temporary is removed if
+// that fails; throws cnnslam::Error naming `path` with the rename's own error).
+std::filesystem::path temporarySibling(const std::filesystem::path& path);
+void commitTemporary(const std::filesystem::path& tmp, const std::filesystem::path& path);
+
 // The temporary files above are ".<stem>.tmp<pid>_<n><extension>" beside their target: what a killed run
 // (or a full disk) leaves. True for such a name.
 bool isTempFileName(const std::string& filename);
