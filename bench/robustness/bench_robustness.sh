@@ -3,6 +3,7 @@
 #   bash bench/robustness/bench_robustness.sh [BUILD_DIR]        (default build/)
 #   MODES="default" ONLY="stride" bash bench/robustness/bench_robustness.sh   (a subset: modes, rows matching)
 #   REAL_FLAGS="--model models/pydnet-matterport.yaml" bash ...   (more `run` options for the real variants)
+#   RUN_FLAGS="--config my.yaml" bash ...                          (more `run` options for every row)
 # Variants of the 7-Scenes frames in ../shared (bench/robustness/make_variant, renumbered from 0): strides 1-3;
 # 200-frame excerpts from offsets 0-400; the first frame duplicated; 10% of frames dropped (seed 1); reversed;
 # gain x1.5 from mid-sequence. With PyDNet. Then rendered sequences (320x240, 200 frames, simulated network):
@@ -53,7 +54,7 @@ PY
 }
 
 run_one() {  # mode, label, kind, dataset, depth source, more run options
-  local mode=$1 label=$2 kind=$3 data=$4 source=$5 flags=${6:-}
+  local mode=$1 label=$2 kind=$3 data=$4 source=$5 flags="${RUN_FLAGS:-} ${6:-}"
   [ "$mode" = sequential ] && flags="$flags --sequential"
   rm -rf "$work/out"
   "$cli" run --no-progress --depth-source "$source" --anchor-to-gt --dataset "$data" --out "$work/out" $flags \

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <random>
 
+#include <Eigen/Cholesky>
+
 #include "cnnslam/util/error.h"
 
 namespace cnnslam::optimize {
@@ -116,6 +118,39 @@ TEST(BundleAdjustment, RecoversTheRelativePosesFromAStartTwoDegreesOffWithDepthP
   ASSERT_GT(wrong, 40);
   EXPECT_LE(wrong_kept, wrong / 20);
   EXPECT_LT(right_dropped, 10);
+}
+
+TEST(BundleAdjustment, TheRelativePoseCovarianceMatchesTheScatterOfIndependentWindows) {
+  // Windows with fresh points and noise each: the estimate's error against the truth, weighed by the
+  // covariance the window reports, averages the 6 of a chi-square with 6 degrees of freedom when the
+  // covariance is honest (more: too sure; less: too shy).
+  BundleSettings s = settings();
+  s.sigma_px = 0.5;  // the windows' pixel noise
+  double nees = 0;
+  int n = 0;
+  for (unsigned seed = 10; seed < 30; ++seed) {
+    const Window w = makeWindow(0.25, 0.0, seed);
+    const BundleResult r = bundleAdjust(w.keyframes, w.points, w.observations, s);
+    ASSERT_TRUE(r.usable) << r.message;
+    const std::optional<Eigen::Matrix<double, 6, 6>> C = relativePoseCovariance(r, 0, 4);
+    ASSERT_TRUE(C.has_value()) << "seed " << seed;
+    ASSERT_EQ((Eigen::LLT<Eigen::Matrix<double, 6, 6>>(*C).info()), Eigen::Success);
+    const geometry::SE3 est = r.T_w_c[0].inverse() * r.T_w_c[4];
+    const geometry::SE3 truth = w.truth[0].inverse() * w.truth[4];
+    Eigen::Matrix<double, 6, 1> e;
+    e.head<3>() = truth.translation() - est.translation();
+    e.tail<3>() = (est.so3().inverse() * truth.so3()).log();
+    nees += e.dot(C->ldlt().solve(e));
+    ++n;
+  }
+  nees /= n;
+  EXPECT_GT(nees, 6.0 / 3) << "the covariance is far too large";
+  EXPECT_LT(nees, 6.0 * 3) << "the covariance is far too small";
+  // Out of range, or the same key-frame twice: none.
+  const Window w = makeWindow(0.25, 0.0, 3);
+  const BundleResult r = bundleAdjust(w.keyframes, w.points, w.observations, s);
+  EXPECT_FALSE(relativePoseCovariance(r, 0, 5).has_value());
+  EXPECT_FALSE(relativePoseCovariance(r, 2, 2).has_value());
 }
 
 TEST(BundleAdjustment, WithoutViewsOfAPointItsDepthIsItsPrior) {

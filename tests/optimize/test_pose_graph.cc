@@ -138,6 +138,57 @@ TEST(PoseGraph, ATrueLoopEdgeIsKeptWhileAWrongOneIsRejected) {
   EXPECT_LT(rmse(d.graph, d.gt), 0.3 * d.initial_rmse);
 }
 
+TEST(PoseGraph, AMeasuredInformationWeighsEachDirectionAsItSays) {
+  // Two measurements of one relative pose: one sure of x and not of y, the other the other way round.
+  optimize::PoseGraph g;
+  g.addNode(0, Sim3(), true);
+  g.addNode(1, Sim3(SO3(), Eigen::Vector3d(0.5, 0.5, 0), 1.0));
+  auto edge = [](const Eigen::Vector3d& t, const Eigen::Vector3d& info_t) {
+    optimize::PoseGraphEdge e;
+    e.from = 0;
+    e.to = 1;
+    e.S_from_to = Sim3(SO3(), t, 1.0);
+    Eigen::Matrix<double, 6, 6> I = Eigen::Matrix<double, 6, 6>::Zero();
+    I.diagonal() << info_t, Eigen::Vector3d::Constant(1e6);
+    e.information = I;
+    return e;
+  };
+  g.addEdge(edge(Eigen::Vector3d(1, 0, 0), Eigen::Vector3d(1e6, 1, 1e6)));
+  g.addEdge(edge(Eigen::Vector3d(0, 1, 0), Eigen::Vector3d(1, 1e6, 1e6)));
+  ASSERT_TRUE(g.optimise().usable);
+  EXPECT_LT((g.pose(1).translation() - Eigen::Vector3d(1, 1, 0)).norm(), 1e-3) << g.pose(1).translation().transpose();
+
+  // The same information as sigmas gives the same solution as the sigmas.
+  optimize::PoseGraph a, b;
+  for (optimize::PoseGraph* p : {&a, &b}) {
+    p->addNode(0, Sim3(), true);
+    p->addNode(1, Sim3());
+  }
+  optimize::PoseGraphEdge e1, e2;
+  e1.from = e2.from = 0;
+  e1.to = e2.to = 1;
+  e1.S_from_to = Sim3(SO3::exp(Eigen::Vector3d(0.1, 0, 0)), Eigen::Vector3d(1, 0, 0), 1.0);
+  e2.S_from_to = Sim3(SO3::exp(Eigen::Vector3d(0, 0.1, 0)), Eigen::Vector3d(0, 1, 0), 1.0);
+  e1.sigma_translation = 0.1;
+  e1.sigma_rotation = 0.05;
+  e2.sigma_translation = 0.2;
+  e2.sigma_rotation = 0.02;
+  a.addEdge(e1);
+  a.addEdge(e2);
+  for (optimize::PoseGraphEdge e : {e1, e2}) {
+    Eigen::Matrix<double, 6, 6> I = Eigen::Matrix<double, 6, 6>::Zero();
+    I.diagonal() << Eigen::Vector3d::Constant(1 / (e.sigma_translation * e.sigma_translation)),
+        Eigen::Vector3d::Constant(1 / (e.sigma_rotation * e.sigma_rotation));
+    e.information = I;
+    e.sigma_translation = e.sigma_rotation = 123;  // not used
+    b.addEdge(e);
+  }
+  ASSERT_TRUE(a.optimise().usable);
+  ASSERT_TRUE(b.optimise().usable);
+  EXPECT_LT((a.pose(1).translation() - b.pose(1).translation()).norm(), 1e-9);
+  EXPECT_LT((a.pose(1).so3().inverse() * b.pose(1).so3()).log().norm(), 1e-9);
+}
+
 TEST(PoseGraph, BadEdgesAreClearErrors) {
   optimize::PoseGraph g;
   g.addNode(0, Sim3(), true);
@@ -147,6 +198,15 @@ TEST(PoseGraph, BadEdgesAreClearErrors) {
   EXPECT_THROW(g.addEdge(e), Error);
   g.addNode(7, Sim3());
   e.sigma_rotation = 0;
+  EXPECT_THROW(g.addEdge(e), Error);
+  e.sigma_rotation = 0.01;
+  Eigen::Matrix<double, 6, 6> I = Eigen::Matrix<double, 6, 6>::Identity();
+  I(5, 5) = -1;  // not positive definite
+  e.information = I;
+  EXPECT_THROW(g.addEdge(e), Error);
+  I(5, 5) = 1;
+  I(0, 1) = 0.5;  // not symmetric
+  e.information = I;
   EXPECT_THROW(g.addEdge(e), Error);
   EXPECT_THROW(g.pose(3), Error);
   EXPECT_TRUE(g.optimise().usable) << "no edges: nothing to do";

@@ -229,6 +229,38 @@ TEST(KeyframeGraph, BundleAdjustmentRemovesMostOfADriftInRotationAndDirectionOfT
   EXPECT_NEAR(against_network[against_network.size() / 2], std::log(1 / 1.25), 0.02) << "the network's 25%";
 }
 
+TEST(KeyframeGraph, WithMeasuredInformationAnExactOdometryStaysWhereItIs) {
+  // Every edge weighted by its measurement's own information: the odometry is exact here and the tracker
+  // knows it (exact depth), so the bundle's and the views' edges must not pull it away.
+  // The fixed sigmas let the bundle pull it 0.77 degrees and 4 cm off; measured weights 0.20 and 1.7 cm.
+  const std::vector<geometry::SE3> odometry = driftedPoses(orbit(), 0.0);
+  double fixed_deg = 0, fixed_m = 0;
+  for (const bool measured : {false, true}) {
+    system::KeyframeGraphSettings settings;
+    settings.measured_information = measured;
+    system::KeyframeGraph graph(orbit().camera, 4, tracking::TrackerSettings{}, tracking::SelectionSettings{}, settings);
+    feed(graph, orbit(), odometry);
+    const system::KeyframeGraphStats stats = graph.stats();
+    EXPECT_GT(stats.bundle_edges + stats.view_edges, 20) << "the test needs edges besides the odometry's";
+    double worst_deg = 0, worst_m = 0;
+    for (const auto& [id, S] : graph.keyframePoses()) {
+      const geometry::SE3& truth = orbit().views[static_cast<std::size_t>(id)].T_w_c;
+      worst_deg = std::max(worst_deg, angleDeg(S.so3() * truth.so3().inverse()));
+      worst_m = std::max(worst_m, (S.translation() - truth.translation()).norm());
+    }
+    std::printf("measured information %d: worst key-frame %.3f deg, %.4f m\n", measured, worst_deg, worst_m);
+    if (!measured) {
+      fixed_deg = worst_deg;
+      fixed_m = worst_m;
+      continue;
+    }
+    EXPECT_LT(worst_deg, 0.3);
+    EXPECT_LT(worst_m, 0.025);
+    EXPECT_LT(worst_deg, 0.5 * fixed_deg);
+    EXPECT_LT(worst_m, 0.5 * fixed_m);
+  }
+}
+
 TEST(KeyframeGraph, WithoutViewLoopOrBundleEdgesTheOdometryStands) {
   const std::vector<geometry::SE3> odometry = driftedPoses(orbit(), 0.0);
   system::KeyframeGraphSettings settings;

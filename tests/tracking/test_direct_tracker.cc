@@ -180,6 +180,44 @@ TEST_F(TrackerTest, ConvergesFromAPerturbedStart) {
   EXPECT_LT(rotErrDeg(r.T_cur_ref, truth), 0.1);
 }
 
+TEST_F(TrackerTest, PoseInformationIsLessWhereTheDepthIsLessSureOrThePoseIsOff) {
+  using Matrix6 = Eigen::Matrix<double, 6, 6>;
+  // A key-frame's baseline (0.4 s of motion): the depth's error moves the warped points.
+  const View far = renderView(*scene_, motion_->poseAt(2.4));
+  SE3 truth;
+  const auto r = trackTo(far, SE3(), &truth);
+  ASSERT_TRUE(r.ok) << r.failure;
+  ASSERT_GT(truth.translation().norm(), 0.04) << "the test needs a key-frame's baseline";
+  const Matrix6 I1 = tracker_.poseInformation(reference_, *cur_pyr_, r, 0.01);
+  ASSERT_EQ((Eigen::LLT<Matrix6>(I1).info()), Eigen::Success);
+  // A depth 20% off (shared over image regions) leaves the pose less sure than one 1% off.
+  const Matrix6 I20 = tracker_.poseInformation(reference_, *cur_pyr_, r, 0.2);
+  ASSERT_EQ((Eigen::LLT<Matrix6>(I20).info()), Eigen::Success);
+  EXPECT_GT(I20.inverse().trace(), 2 * I1.inverse().trace());
+
+  // Frame to frame (a small motion) the depth hardly matters; a pose a little off the images' optimum
+  // (sub-pixel: the Gauss-Newton step's reach) gets most of the offset into its covariance, where at the
+  // optimum the same offset is many standard deviations away.
+  const View near = renderView(*scene_, motion_->poseAt(2.1));
+  const auto r0 = trackTo(near, SE3());
+  ASSERT_TRUE(r0.ok) << r0.failure;
+  const Matrix6 I0 = tracker_.poseInformation(reference_, *cur_pyr_, r0, 0.01);
+  Eigen::Matrix<double, 6, 1> xi;
+  xi << 0.0015, -0.001, 0.001, 0.001, -0.001, 0.0005;  // about 0.4 px
+  tracking::TrackingResult off = r0;
+  off.T_cur_ref = SE3::exp(xi) * r0.T_cur_ref;
+  const Matrix6 I_off = tracker_.poseInformation(reference_, *cur_pyr_, off, 0.01);
+  EXPECT_GT(xi.dot(I0 * xi), 100.0);
+  EXPECT_LT(xi.dot(I_off * xi), 0.1 * xi.dot(I0 * xi));
+  // Nothing to go on (a black frame): no information, and nothing undefined.
+  cv::Mat black(240, 320, CV_8UC1, cv::Scalar(0));
+  image::Pyramid dark(320, 240, 4);
+  dark.build(black);
+  const Matrix6 I_dark = tracker_.poseInformation(reference_, dark, r0);
+  EXPECT_TRUE(I_dark.allFinite());
+  EXPECT_LT(I_dark.norm(), 1e-6 * I0.norm());
+}
+
 TEST_F(TrackerTest, PureRotation) {
   const SE3 T_w_ref = ref_view_.T_w_c;
   // Pan by 2.5 degrees about the camera's vertical axis, no translation, from the identity (the basin of

@@ -63,6 +63,41 @@ double errorPx(const std::vector<PoseBlock>& poses, const std::vector<double>& l
   return focal_px * (X_o.head<2>() / X_o.z() - o.xn).norm();
 }
 
+// The free key-frame poses' joint covariance in the solver's tangent coordinates (6 per key-frame); empty
+// when the solver cannot give it (a gauge left free, too few points).
+Eigen::MatrixXd poseCovariance(ceres::Problem& problem, std::vector<PoseBlock>& poses,
+                               const std::vector<BundleKeyframe>& keyframes) {
+  const int nk = static_cast<int>(poses.size());
+  std::vector<const double*> blocks;
+  std::vector<int> slot;  // per block: its first row in the 6 nk matrix
+  for (int k = 0; k < nk; ++k) {
+    PoseBlock& b = poses[static_cast<std::size_t>(k)];
+    if (keyframes[static_cast<std::size_t>(k)].fixed || !problem.HasParameterBlock(b.q_xyzw.data())) continue;
+    blocks.push_back(b.q_xyzw.data());
+    slot.push_back(6 * k);
+    blocks.push_back(b.t.data());
+    slot.push_back(6 * k + 3);
+  }
+  Eigen::MatrixXd out;
+  if (blocks.empty()) return out;
+  std::vector<std::pair<const double*, const double*>> pairs;
+  for (std::size_t a = 0; a < blocks.size(); ++a)
+    for (std::size_t b = a; b < blocks.size(); ++b) pairs.emplace_back(blocks[a], blocks[b]);
+  ceres::Covariance::Options options;
+  options.num_threads = 1;
+  ceres::Covariance covariance(options);
+  if (!covariance.Compute(pairs, &problem)) return out;
+  out = Eigen::MatrixXd::Zero(6 * nk, 6 * nk);
+  for (std::size_t a = 0; a < blocks.size(); ++a)
+    for (std::size_t b = a; b < blocks.size(); ++b) {
+      Eigen::Matrix<double, 3, 3, Eigen::RowMajor> c;
+      if (!covariance.GetCovarianceBlockInTangentSpace(blocks[a], blocks[b], c.data())) return Eigen::MatrixXd();
+      out.block<3, 3>(slot[a], slot[b]) = c;
+      out.block<3, 3>(slot[b], slot[a]) = c.transpose();
+    }
+  return out;
+}
+
 }  // namespace
 
 BundleResult bundleAdjust(const std::vector<BundleKeyframe>& keyframes, const std::vector<BundlePoint>& points,
@@ -160,6 +195,7 @@ BundleResult bundleAdjust(const std::vector<BundleKeyframe>& keyframes, const st
       break;
     }
     result.usable = true;
+    if (pass == 1 && settings.covariance) result.pose_covariance = poseCovariance(problem, poses, keyframes);
     if (pass == 0)
       for (std::size_t i = 0; i < observations.size(); ++i)
         result.inlier[i] = errorPx(poses, log_depth, points, observations[i], settings.focal_px) <= settings.outlier_px;
@@ -178,7 +214,55 @@ BundleResult bundleAdjust(const std::vector<BundleKeyframe>& keyframes, const st
   for (int i = 0; i < np; ++i)
     result.depth[static_cast<std::size_t>(i)] = kept[static_cast<std::size_t>(i)] ? std::exp(log_depth[static_cast<std::size_t>(i)]) : 0.0;
   result.final_rms_px = rms();
+  // Residual variance weighting: where the reprojections scatter more than sigma_px, the poses are less sure.
+  if (result.pose_covariance.size() > 0)
+    result.pose_covariance *= std::max(1.0, result.final_rms_px * result.final_rms_px / (settings.sigma_px * settings.sigma_px));
   return result;
+}
+
+std::optional<Eigen::Matrix<double, 6, 6>> relativePoseCovariance(const BundleResult& result, int j, int k) {
+  const int nk = static_cast<int>(result.T_w_c.size());
+  if (j < 0 || k < 0 || j >= nk || k >= nk || j == k || result.pose_covariance.rows() != 6 * nk) return std::nullopt;
+  // Numerical Jacobian of the edge residual [t_j_k; rotation] with respect to both poses' tangents (the
+  // solver's own quaternion manifold), then J Sigma J^T.
+  const ceres::EigenQuaternionManifold manifold;
+  auto block = [](const geometry::SE3& T) {
+    const Eigen::Quaterniond q = T.quaternion();
+    return std::pair<Eigen::Vector4d, Eigen::Vector3d>(Eigen::Vector4d(q.x(), q.y(), q.z(), q.w()), T.translation());
+  };
+  const auto [qj, tj] = block(result.T_w_c[static_cast<std::size_t>(j)]);
+  const auto [qk, tk] = block(result.T_w_c[static_cast<std::size_t>(k)]);
+  auto relative = [](const Eigen::Vector4d& qa, const Eigen::Vector3d& ta, const Eigen::Vector4d& qb,
+                     const Eigen::Vector3d& tb) {
+    const Eigen::Quaterniond a(qa[3], qa[0], qa[1], qa[2]), b(qb[3], qb[0], qb[1], qb[2]);
+    return std::pair<Eigen::Quaterniond, Eigen::Vector3d>((a.conjugate() * b).normalized(), a.conjugate() * (tb - ta));
+  };
+  const auto [q0, t0] = relative(qj, tj, qk, tk);
+  auto residual = [&](const Eigen::Vector4d& qa, const Eigen::Vector3d& ta, const Eigen::Vector4d& qb,
+                      const Eigen::Vector3d& tb) {
+    const auto [q, t] = relative(qa, ta, qb, tb);
+    const Eigen::Quaterniond dq = q0.conjugate() * q;
+    Eigen::Matrix<double, 6, 1> e;
+    e << t - t0, (dq.w() < 0 ? -2.0 : 2.0) * dq.vec();
+    return e;
+  };
+  constexpr double h = 1e-6;
+  Eigen::Matrix<double, 6, 12> J;
+  for (int d = 0; d < 12; ++d) {
+    Eigen::Vector4d qa = qj, qb = qk;
+    Eigen::Vector3d ta = tj, tb = tk;
+    const int which = d / 6, c = d % 6;
+    Eigen::Vector3d delta = Eigen::Vector3d::Zero();
+    delta[c % 3] = h;
+    if (c < 3) manifold.Plus(which == 0 ? qj.data() : qk.data(), delta.data(), which == 0 ? qa.data() : qb.data());
+    else (which == 0 ? ta : tb) += delta;
+    J.col(d) = residual(qa, ta, qb, tb) / h;
+  }
+  Eigen::Matrix<double, 12, 12> S;
+  S << result.pose_covariance.block<6, 6>(6 * j, 6 * j), result.pose_covariance.block<6, 6>(6 * j, 6 * k),
+      result.pose_covariance.block<6, 6>(6 * k, 6 * j), result.pose_covariance.block<6, 6>(6 * k, 6 * k);
+  Eigen::Matrix<double, 6, 6> C = J * S * J.transpose();
+  return 0.5 * (C + C.transpose());
 }
 
 }  // namespace cnnslam::optimize

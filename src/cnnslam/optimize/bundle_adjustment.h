@@ -5,6 +5,7 @@
 // keeps a scale of its own. Direct tracking against CNN depth bends the relative poses of the key-frames (the
 // depth is 20-30% off at most pixels); points triangulated by several views are not bent that way.
 // Points are parametrised by the log of their depth along the host key-frame's ray, so they stay in front.
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,7 @@ struct BundleSettings {
   double outlier_px = 4.0;      // observations further off than this after a first solve are dropped
   int max_iterations = 8;       // the first solve's (the second's half); 7-Scenes gains nothing from 15
   double function_tolerance = 1e-4;  // relative cost change that ends a solve (Ceres' default 1e-6)
+  bool covariance = true;       // the key-frame poses' covariance (BundleResult::pose_covariance)
 };
 
 struct BundleResult {
@@ -48,11 +50,20 @@ struct BundleResult {
   std::vector<bool> inlier;          // per observation, after the second solve
   int inliers = 0;
   double initial_rms_px = 0, final_rms_px = 0;  // over the inlier observations
+  // The key-frame poses' joint covariance (6 rows a key-frame: Ceres' quaternion tangent, then the
+  // translation; zero for fixed ones), scaled by the measured reprojection variance where it exceeds
+  // sigma_px^2; empty when it could not be computed (see relativePoseCovariance()).
+  Eigen::MatrixXd pose_covariance;
   std::string message;
 };
 
 // Throws cnnslam::Error for indices out of range, a point observed by its host, or a non-positive prior.
 BundleResult bundleAdjust(const std::vector<BundleKeyframe>& keyframes, const std::vector<BundlePoint>& points,
                           const std::vector<BundleObservation>& observations, const BundleSettings& settings = {});
+
+// The covariance of key-frame k's pose relative to j's, T_j_k = T_w_j^-1 T_w_k, in a pose graph edge's
+// residual coordinates (optimize/pose_graph.h): [translation in j's frame (window units); rotation perturbing
+// R_j_k on the right (rad)]. Empty when the result has no covariance.
+std::optional<Eigen::Matrix<double, 6, 6>> relativePoseCovariance(const BundleResult& result, int j, int k);
 
 }  // namespace cnnslam::optimize

@@ -11,15 +11,22 @@ namespace {
 
 // Residual of one edge: the measured S_ij against S_i^-1 S_j, whitened.
 //   s_ij = s_j / s_i, R_ij = R_i^T R_j, t_ij = R_i^T (t_j - t_i) / s_i
-//   r = [ (t_ij - t_m) / sigma_t ; 2 vec(q_m^-1 q_ij) / sigma_r ; (log s_ij - log s_m) / sigma_s ]
+//   e = [ t_ij - t_m ; 2 vec(q_m^-1 q_ij) ],  r = [ U e ; (log s_ij - log s_m) / sigma_s ]
+// with U^T U the rigid part's information (diag(1/sigma_t^2, 1/sigma_r^2) without a measured one).
 struct EdgeCost {
   explicit EdgeCost(const PoseGraphEdge& e)
       : q_m(e.S_from_to.so3().quaternion()),
         t_m(e.S_from_to.translation()),
         log_s_m(std::log(e.S_from_to.scale())),
-        w_t(1.0 / e.sigma_translation),
-        w_r(1.0 / e.sigma_rotation),
+        U(sqrtInformation(e)),
         w_s(1.0 / e.sigma_log_scale) {}
+
+  static Eigen::Matrix<double, 6, 6> sqrtInformation(const PoseGraphEdge& e) {
+    Eigen::Matrix<double, 6, 6> U = Eigen::Matrix<double, 6, 6>::Zero();
+    if (e.information) return e.information->llt().matrixU();  // checked positive definite in addEdge
+    U.diagonal() << Eigen::Vector3d::Constant(1.0 / e.sigma_translation), Eigen::Vector3d::Constant(1.0 / e.sigma_rotation);
+    return U;
+  }
 
   template <typename T>
   bool operator()(const T* qi_, const T* ti_, const T* lsi, const T* qj_, const T* tj_, const T* lsj,
@@ -30,20 +37,24 @@ struct EdgeCost {
     const Eigen::Quaternion<T> q_ij = qi_inv * qj;
     const Eigen::Matrix<T, 3, 1> t_ij = (qi_inv * (tj - ti)) * ceres::exp(-lsi[0]);
     const Eigen::Quaternion<T> dq = q_m.template cast<T>().conjugate() * q_ij;
-    for (int k = 0; k < 3; ++k) r[k] = T(w_t) * (t_ij[k] - T(t_m[k]));
-    r[3] = T(2.0 * w_r) * dq.x();
-    r[4] = T(2.0 * w_r) * dq.y();
-    r[5] = T(2.0 * w_r) * dq.z();
+    Eigen::Matrix<T, 6, 1> e;
+    for (int k = 0; k < 3; ++k) e[k] = t_ij[k] - T(t_m[k]);
     // The quaternion's sign is arbitrary: keep the residual on the short way round.
-    if (dq.w() < T(0))
-      for (int k = 3; k < 6; ++k) r[k] = -r[k];
+    const T sign = dq.w() < T(0) ? T(-2) : T(2);
+    e[3] = sign * dq.x();
+    e[4] = sign * dq.y();
+    e[5] = sign * dq.z();
+    const Eigen::Matrix<T, 6, 1> whitened = U.template cast<T>() * e;
+    for (int k = 0; k < 6; ++k) r[k] = whitened[k];
     r[6] = T(w_s) * (lsj[0] - lsi[0] - T(log_s_m));
     return true;
   }
 
   Eigen::Quaterniond q_m;
   Eigen::Vector3d t_m;
-  double log_s_m, w_t, w_r, w_s;
+  double log_s_m;
+  Eigen::Matrix<double, 6, 6> U;
+  double w_s;
 };
 
 }  // namespace
@@ -65,6 +76,12 @@ void PoseGraph::addEdge(const PoseGraphEdge& edge) {
   if (!(edge.sigma_translation > 0 && edge.sigma_rotation > 0 && edge.sigma_log_scale > 0))
     throw Error("pose graph: edge " + std::to_string(edge.from) + " -> " + std::to_string(edge.to) +
                 " has a non-positive sigma");
+  if (edge.information) {
+    const Eigen::Matrix<double, 6, 6>& I = *edge.information;
+    if (!I.allFinite() || (I - I.transpose()).norm() > 1e-6 * I.norm() || I.llt().info() != Eigen::Success)
+      throw Error("pose graph: edge " + std::to_string(edge.from) + " -> " + std::to_string(edge.to) +
+                  " has an information matrix that is not symmetric positive definite");
+  }
   edges_.push_back(edge);
 }
 

@@ -6,6 +6,7 @@
 // (Huber) loss, and a loop edge that stays inconsistent with the rest is rejected and the graph solved again
 // without it, so a wrong edge does not bend the trajectory.
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,10 @@ struct PoseGraphEdge {
   geometry::Sim3 S_from_to;  // measured: maps `to`'s frame into `from`'s
   // Standard deviations of the measurement: translation (in `from`'s units), rotation (rad), log scale.
   double sigma_translation = 0.01, sigma_rotation = 0.01, sigma_log_scale = 0.01;
+  // Where the measurement gives one: the information (inverse covariance) of its rigid part, in the edge's
+  // residual coordinates [translation (`from`'s units, `from`'s frame); rotation (rad, perturbing
+  // R_from_to on the right)]; it replaces sigma_translation and sigma_rotation (correlations included).
+  std::optional<Eigen::Matrix<double, 6, 6>> information;
   // A loop or view-overlap edge, which may be wrong: rejected when, after optimisation, it stays further
   // than PoseGraphSettings::outlier_sigmas from the solution. Tracking edges (the backbone) are never removed.
   bool removable = false;

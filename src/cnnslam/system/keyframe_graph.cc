@@ -17,6 +17,47 @@ double seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 double angleDeg(const geometry::SO3& r) { return r.log().norm() * 180.0 / kPi; }
+
+using Matrix6 = Eigen::Matrix<double, 6, 6>;
+
+// The tracker's information of T_b_a (left twist [rho; phi]) in the coordinates of the edge a -> b, which
+// measures T_a_b = T_b_a^-1: exp(d) T_b_a = T_a_b^-1 moves the edge's residual by -blockdiag(R_a_b, I) d.
+std::optional<Matrix6> edgeInformation(const Matrix6& tracker_information, const geometry::SO3& R_a_b) {
+  if (!tracker_information.allFinite() || tracker_information.isZero(0)) return std::nullopt;
+  Matrix6 M = Matrix6::Identity();
+  M.topLeftCorner<3, 3>() = R_a_b.matrix();
+  Matrix6 I = M * tracker_information * M.transpose();
+  I = (0.5 * (I + I.transpose())).eval();  // eval: no aliasing
+  if (I.llt().info() != Eigen::Success) return std::nullopt;
+  return I;
+}
+
+// A key-frame's relative depth error, measured where the bundle adjustment triangulated its features: the
+// spread (MAD) of log(depth map / bundle) about its median (the bundle's scale is its own); -1 with too few.
+double depthError(const std::map<int, std::pair<float, float>>& bundle_depths) {
+  std::vector<float> v;
+  v.reserve(bundle_depths.size());
+  for (const auto& [feature, d] : bundle_depths)
+    if (d.first > 0 && d.second > 0) v.push_back(std::log(d.first / d.second));
+  if (v.size() < 30) return -1;
+  auto mid = v.begin() + static_cast<long>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  const float median = *mid;
+  for (float& x : v) x = std::abs(x - median);
+  std::nth_element(v.begin(), mid, v.end());
+  return 1.4826 * *mid;
+}
+
+// The inverse of a covariance, where it is one.
+std::optional<Matrix6> informationOf(const Matrix6& covariance) {
+  if (!covariance.allFinite()) return std::nullopt;
+  const Eigen::LLT<Matrix6> llt(0.5 * (covariance + covariance.transpose()));
+  if (llt.info() != Eigen::Success) return std::nullopt;
+  Matrix6 I = llt.solve(Matrix6::Identity());
+  I = (0.5 * (I + I.transpose())).eval();  // eval: no aliasing
+  if (!I.allFinite() || I.llt().info() != Eigen::Success) return std::nullopt;
+  return I;
+}
 }  // namespace
 
 KeyframeGraph::KeyframeGraph(const camera::PinholeCamera& camera, int pyramid_levels,
@@ -184,8 +225,8 @@ double KeyframeGraph::depthRatio(const Node& a, const Node& b, const geometry::S
   return *mid;
 }
 
-std::optional<geometry::SE3> KeyframeGraph::trackKeyframe(const Node& ref, const Node& cur,
-                                                          const geometry::SE3& T_cur_ref_init) {
+std::optional<tracking::TrackingResult> KeyframeGraph::trackKeyframe(const Node& ref, const Node& cur,
+                                                                     const geometry::SE3& T_cur_ref_init) {
   const tracking::TrackingResult r =
       tracker_.track(ref.reference, *cur.pyramid, T_cur_ref_init, 0.0f, 0.0f, 0.0f, settings_.align_finest_level);
   if (!r.ok) {
@@ -193,7 +234,7 @@ std::optional<geometry::SE3> KeyframeGraph::trackKeyframe(const Node& ref, const
                   r.residual_rms);
     return std::nullopt;
   }
-  return r.T_cur_ref;
+  return r;
 }
 
 std::optional<geometry::Sim3> KeyframeGraph::similarity(const geometry::SE3& T_b_a, double rho_ab,
@@ -204,20 +245,22 @@ std::optional<geometry::Sim3> KeyframeGraph::similarity(const geometry::SE3& T_b
   return geometry::Sim3::fromSE3(T_b_a.inverse(), std::exp(-log_rho));
 }
 
-std::optional<geometry::Sim3> KeyframeGraph::align(const Node& a, const Node& b, const geometry::SE3& T_b_a_init) {
-  const std::optional<geometry::SE3> T_b_a = trackKeyframe(a, b, T_b_a_init);
-  if (!T_b_a) return std::nullopt;
+std::optional<KeyframeGraph::Measurement> KeyframeGraph::align(const Node& a, const Node& b,
+                                                               const geometry::SE3& T_b_a_init) {
+  const std::optional<tracking::TrackingResult> forward = trackKeyframe(a, b, T_b_a_init);
+  if (!forward) return std::nullopt;
+  const geometry::SE3* T_b_a = &forward->T_cur_ref;
   const double rho_ab = depthRatio(a, b, *T_b_a);  // b's units per a's
   if (!(rho_ab > 0)) return std::nullopt;
   // The other way, from the first result; b's depth sets the units of that translation.
   geometry::SE3 T_a_b_init = T_b_a->inverse();
   T_a_b_init.translation() *= rho_ab;
-  const std::optional<geometry::SE3> T_a_b_measured = trackKeyframe(b, a, T_a_b_init);
-  if (!T_a_b_measured) return std::nullopt;
-  const double rho_ba = depthRatio(b, a, *T_a_b_measured);  // a's units per b's
+  const std::optional<tracking::TrackingResult> backward = trackKeyframe(b, a, T_a_b_init);
+  if (!backward) return std::nullopt;
+  const double rho_ba = depthRatio(b, a, backward->T_cur_ref);  // a's units per b's
   if (!(rho_ba > 0)) return std::nullopt;
   // Both directions in a's units: their composition should be the identity.
-  geometry::SE3 T_a_b = *T_a_b_measured;
+  geometry::SE3 T_a_b = backward->T_cur_ref;
   T_a_b.translation() /= rho_ab;
   const geometry::SE3 loop = *T_b_a * T_a_b;
   const double depth = std::max(1e-6, a.reference.meanDepth());
@@ -226,7 +269,22 @@ std::optional<geometry::Sim3> KeyframeGraph::align(const Node& a, const Node& b,
   if (loop.translation().norm() / depth > settings_.view_max_reciprocal_translation ||
       angleDeg(loop.so3()) > settings_.view_max_reciprocal_rotation_deg)
     return std::nullopt;
-  return similarity(*T_b_a, rho_ab, rho_ba);
+  const std::optional<geometry::Sim3> S = similarity(*T_b_a, rho_ab, rho_ba);
+  if (!S) return std::nullopt;
+  Measurement m{*S, std::nullopt};
+  if (settings_.measured_information) {
+    const std::optional<Matrix6> I = edgeInformation(
+        tracker_.poseInformation(a.reference, *b.pyramid, *forward, depthError(a.bundle_depths)), S->so3());
+    if (I) {
+      // The two directions are two estimates of one pose: their difference d (the backward one perturbs the
+      // forward one on the right) measures the error, d d^T / 2, where the model says less.
+      Eigen::Matrix<double, 6, 1> d;
+      d.head<3>() = S->so3() * loop.translation();
+      d.tail<3>() = loop.so3().log();
+      m.information = informationOf(I->inverse() + 0.5 * d * d.transpose());
+    }
+  }
+  return m;
 }
 
 std::optional<geometry::Sim3> KeyframeGraph::loopMeasurement(const Node& a, const Node& b,
@@ -347,6 +405,7 @@ int KeyframeGraph::bundleEdges(const Node& k, const loop::LoopDetector::Features
     keyframes[static_cast<std::size_t>(a)].fixed = a >= n_loop && a - n_loop < settings_.bundle_fixed && a < nk - 1;
   }
   optimize::BundleSettings bs = settings_.bundle;
+  bs.covariance = settings_.measured_information;  // only the measured weights use it
   bs.focal_px = cam.fx();
   const optimize::BundleResult r = optimize::bundleAdjust(keyframes, points, observations, bs);
   spdlog::debug("key-frame {}: bundle over {} key-frames, {} points, {} of {} observations kept, rms {:.2f} -> {:.2f} px",
@@ -417,9 +476,18 @@ int KeyframeGraph::bundleEdges(const Node& k, const loop::LoopDetector::Features
     // other key-frames do not check (with the window's tight sigmas they pulled 7-Scenes off: ATE 0.089 m
     // instead of 0.076 m at the default spacing).
     const bool loop = a < n_loop;
+    // The window's covariance of the pair, its translation brought to j's units (as S_j_k's).
+    std::optional<Matrix6> information;
+    if (settings_.measured_information && !loop)
+      if (const auto C = optimize::relativePoseCovariance(r, a, last)) {
+        Matrix6 D = Matrix6::Identity();
+        D.topLeftCorner<3, 3>() /= scale[static_cast<std::size_t>(a)];
+        information = informationOf(D * *C * D);
+      }
     addEdge(*nodes_.at(ids[static_cast<std::size_t>(a)]), k, S_j_k,
             loop ? settings_.loop_sigma_translation : settings_.bundle_sigma_translation,
-            loop ? settings_.loop_sigma_rotation : settings_.bundle_sigma_rotation, settings_.bundle_sigma_log_scale, true);
+            loop ? settings_.loop_sigma_rotation : settings_.bundle_sigma_rotation, settings_.bundle_sigma_log_scale, true,
+            information);
     ++edges;
     if (loop) ++loop_edges;
   }
@@ -432,7 +500,8 @@ int KeyframeGraph::bundleEdges(const Node& k, const loop::LoopDetector::Features
 }
 
 void KeyframeGraph::addEdge(const Node& from, const Node& to, const geometry::Sim3& S_from_to, double sigma_t,
-                            double sigma_r, double sigma_s, bool removable) {
+                            double sigma_r, double sigma_s, bool removable,
+                            const std::optional<Eigen::Matrix<double, 6, 6>>& information) {
   optimize::PoseGraphEdge e;
   e.from = from.id;
   e.to = to.id;
@@ -441,6 +510,7 @@ void KeyframeGraph::addEdge(const Node& from, const Node& to, const geometry::Si
   e.sigma_rotation = sigma_r;
   e.sigma_log_scale = sigma_s;
   e.removable = removable;
+  e.information = information;
   graph_.addEdge(e);
 }
 
@@ -497,9 +567,24 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
   const std::optional<geometry::SO3> R_p_k =
       settings_.feature_rotations ? featureRotation(k, *parent, featureMatches(parent->id, features), T_p_k.so3())
                                   : std::nullopt;
+  // The tracker's information of the pose, where the key-frame was tracked from its parent.
+  std::optional<Matrix6> tracking_information;
+  if (settings_.measured_information && !guessed) {
+    tracking::TrackingResult tracked;
+    tracked.T_cur_ref = T_p_k.inverse();
+    tracking_information = edgeInformation(
+        tracker_.poseInformation(parent->reference, *k.pyramid, tracked, depthError(parent->bundle_depths)), T_p_k.so3());
+  }
   if (R_p_k) {
     S_p_k = geometry::Sim3(*R_p_k, T_p_k.translation(), 1.0 / rho);
     tracking_sigma_rotation = settings_.feature_sigma_rotation;
+    // The rotation is the features' now: the tracker's translation (its marginal) beside their rotation.
+    if (tracking_information) {
+      Matrix6 C = Matrix6::Zero();
+      C.topLeftCorner<3, 3>() = tracking_information->inverse().topLeftCorner<3, 3>();
+      C.bottomRightCorner<3, 3>() = Eigen::Matrix3d::Identity() * tracking_sigma_rotation * tracking_sigma_rotation;
+      tracking_information = informationOf(C);
+    }
   }
   spdlog::debug("key-frame {}: parent {}, depth ratio {:.3f}", k.id, parent->id, rho);
   // Placed where the graph has its parent, so earlier corrections carry over to it.
@@ -509,7 +594,7 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
             settings_.reinit_sigma, false);
   else
     addEdge(*parent, k, S_p_k, settings_.tracking_sigma_translation, tracking_sigma_rotation,
-            settings_.tracking_sigma_log_scale, false);
+            settings_.tracking_sigma_log_scale, false, tracking_information);
   int view_edges = 0, loop_edges = 0, attempts = 0, rejected = 0, candidates = 0, rotation_edges = 0;
   std::vector<int> linked{parent->id};
 
@@ -552,8 +637,9 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
       ++rejected;
       continue;
     }
-    addEdge(j, k, settings_.optimise_scale ? *S : geometry::Sim3::fromSE3(S->toSE3()), settings_.view_sigma_translation,
-            settings_.view_sigma_rotation, settings_.view_sigma_log_scale, true);
+    addEdge(j, k, settings_.optimise_scale ? S->S : geometry::Sim3::fromSE3(S->S.toSE3()),
+            settings_.view_sigma_translation, settings_.view_sigma_rotation, settings_.view_sigma_log_scale, true,
+            S->information);
     linked.push_back(id);
     ++view_edges;
   }

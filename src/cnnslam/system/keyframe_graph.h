@@ -53,6 +53,11 @@ struct KeyframeGraphSettings {
   double tracking_sigma_translation = 0.03, tracking_sigma_rotation = 0.02, tracking_sigma_log_scale = 0.03;
   double view_sigma_translation = 0.02, view_sigma_rotation = 0.01, view_sigma_log_scale = 0.03;
   double loop_sigma_translation = 0.1, loop_sigma_rotation = 0.1, loop_sigma_log_scale = 0.05;
+  // Tracking, view and bundle edges weighted by what their measurement says of itself: the direct
+  // alignment's Gauss-Newton information, the bundle adjustment's covariance (each scaled by its residuals'
+  // measured variance, correlations between rotation and translation included). The sigmas above are then
+  // used only for the scale and where a measurement gives no information (loops, re-initialisations).
+  bool measured_information = false;
   // The edge to a re-initialised key-frame's parent (its pose was a guess): translation, rotation (rad)
   // and log scale all this loose, unless the two key-frames' features give the rotation.
   double reinit_sigma = 1.0;
@@ -182,12 +187,19 @@ class KeyframeGraph : public publish::OutputSink {
   // Median of (b's depth) / (a's point depth seen from b) over a's reference points: b's depth units per a's.
   double depthRatio(const Node& a, const Node& b, const geometry::SE3& T_b_a) const;
   // Direct alignment of `cur` against `ref` from T_cur_ref_init (ref's units); T_cur_ref when it converged.
-  std::optional<geometry::SE3> trackKeyframe(const Node& ref, const Node& cur, const geometry::SE3& T_cur_ref_init);
+  std::optional<tracking::TrackingResult> trackKeyframe(const Node& ref, const Node& cur,
+                                                       const geometry::SE3& T_cur_ref_init);
   // S_a_b from the pose T_b_a (a's units) and the depth ratios both ways (b's units per a's, a's per b's),
   // when the two ratios agree.
   std::optional<geometry::Sim3> similarity(const geometry::SE3& T_b_a, double rho_ab, double rho_ba) const;
-  // Direct alignment of b against a both ways from T_b_a_init (a's units); S_a_b when the directions agree.
-  std::optional<geometry::Sim3> align(const Node& a, const Node& b, const geometry::SE3& T_b_a_init);
+  // An edge's measurement: S_from_to and, where the measurement gives it, its rigid part's information.
+  struct Measurement {
+    geometry::Sim3 S;
+    std::optional<Eigen::Matrix<double, 6, 6>> information;
+  };
+  // Direct alignment of b against a both ways from T_b_a_init (a's units); S_a_b when the directions agree,
+  // with the forward alignment's information.
+  std::optional<Measurement> align(const Node& a, const Node& b, const geometry::SE3& T_b_a_init);
   // A loop edge from the appearance match's pose T_b_a (a's units), its scale from the depth maps: S_a_b when
   // the two depth maps agree on the ratio both ways.
   std::optional<geometry::Sim3> loopMeasurement(const Node& a, const Node& b, const geometry::SE3& T_b_a) const;
@@ -202,7 +214,7 @@ class KeyframeGraph : public publish::OutputSink {
   int bundleEdges(const Node& k, const loop::LoopDetector::Features& features,
                   const std::map<int, geometry::Sim3>& loop_poses);
   void addEdge(const Node& from, const Node& to, const geometry::Sim3& S_from_to, double sigma_t, double sigma_r,
-               double sigma_s, bool removable);
+               double sigma_s, bool removable, const std::optional<Eigen::Matrix<double, 6, 6>>& information = {});
 
   camera::PinholeCamera camera_;
   std::optional<camera::PinholeCamera> feature_camera_;  // of the loop features (worker only; from the first key-frame)

@@ -3,7 +3,9 @@
 #endif
 #include "cnnslam/tracking/direct_tracker.h"
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include <Eigen/Eigenvalues>
 #include <spdlog/spdlog.h>
@@ -179,6 +181,86 @@ TrackingResult DirectTracker::track(const ReferenceFrame& reference, const image
     result.ok = true;
   }
   return result;
+}
+
+Eigen::Matrix<double, 6, 6> DirectTracker::poseInformation(const ReferenceFrame& reference,
+                                                           const image::Pyramid& current,
+                                                           const TrackingResult& r,
+                                                           double relative_depth_sigma) const {
+  Eigen::Matrix<double, 6, 6> information = Eigen::Matrix<double, 6, 6>::Zero();
+  if (reference.numLevels() == 0 || current.numLevels() == 0 || reference.camera().width() != current.width() ||
+      reference.camera().height() != current.height())
+    return information;
+  const LevelPoints& pts = reference.level(0);
+  const image::PyramidLevel& cur = current.level(0);
+  const LevelIntrinsics K = levelIntrinsics(reference.camera(), 0);
+  const Eigen::Matrix3f R = r.T_cur_ref.rotationMatrix().cast<float>();
+  const Eigen::Vector3f t = r.T_cur_ref.translation().cast<float>();
+  const float gain = std::exp(r.brightness_a);
+  const float sigma_i2 = settings_.image_noise_sigma * settings_.image_noise_sigma;
+  const int grid = std::max(1, settings_.depth_error_grid);
+  // H: the estimate's normal matrix; noise: the image-noise part of the score's covariance; per cell, the
+  // score's response to a depth error shared by the cell's points (one standard deviation).
+  Eigen::Matrix<double, 8, 8> H = Eigen::Matrix<double, 8, 8>::Zero(), noise = Eigen::Matrix<double, 8, 8>::Zero();
+  Eigen::Matrix<double, 8, 1> g = Eigen::Matrix<double, 8, 1>::Zero();
+  std::vector<Eigen::Matrix<double, 8, 1>> cell(static_cast<std::size_t>(grid * grid), Eigen::Matrix<double, 8, 1>::Zero());
+  int used = 0;
+  double chi2 = 0;  // the Huber-weighted squared residuals over their modelled variance
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    WarpResidual wr;
+    if (!warpResidual(pts.p_ref[i], pts.intensity[i], cur, K, R, t, gain, r.brightness_b, wr)) continue;
+    const double inv_depth_var = relative_depth_sigma >= 0
+                                     ? relative_depth_sigma * relative_depth_sigma / (pts.p_ref[i].z() * pts.p_ref[i].z())
+                                     : pts.inv_depth_var[i];
+    const double var_depth = static_cast<double>(wr.dr_drho) * wr.dr_drho * inv_depth_var;
+    const double var = 2.0 * sigma_i2 + var_depth;
+    const double rn = std::abs(wr.r) / std::sqrt(var);
+    const double w = (rn <= settings_.huber_k ? 1.0 : settings_.huber_k / rn) / var;
+    const Eigen::Matrix<double, 8, 1> J = wr.J.cast<double>();
+    H.noalias() += w * J * J.transpose();
+    g.noalias() += (w * wr.r) * J;
+    noise.noalias() += (w * w * 2.0 * sigma_i2) * J * J.transpose();
+    // The point's cell, by where it lies in the key-frame's image.
+    const Eigen::Vector3f& p = pts.p_ref[i];
+    const double u = K.fx * p.x() / p.z() + K.cx, v = K.fy * p.y() / p.z() + K.cy;
+    const int cx = std::clamp(static_cast<int>(u * grid / K.width), 0, grid - 1);
+    const int cy = std::clamp(static_cast<int>(v * grid / K.height), 0, grid - 1);
+    cell[static_cast<std::size_t>(cy * grid + cx)] += (w * std::sqrt(var_depth)) * J;
+    chi2 += (rn <= settings_.huber_k ? 1.0 : settings_.huber_k / rn) * rn * rn;
+    ++used;
+  }
+  if (used < 6) return information;
+  if (settings_.estimate_brightness) {
+    const double wa = 1.0 / (settings_.brightness_sigma_a * settings_.brightness_sigma_a);
+    const double wb = 1.0 / (settings_.brightness_sigma_b * settings_.brightness_sigma_b);
+    H(6, 6) += wa;
+    H(7, 7) += wb;
+    g(6) += wa * r.brightness_a;
+    g(7) += wb * r.brightness_b;
+  } else {
+    for (int d = 6; d < 8; ++d) {  // held: decoupled unit rows
+      H(d, d) = noise(d, d) = 1.0;
+      g(d) = 0;
+    }
+  }
+  Eigen::Matrix<double, 8, 8> M = noise;
+  for (const auto& g : cell) M.noalias() += g * g.transpose();
+  const Eigen::LDLT<Eigen::Matrix<double, 8, 8>> ldlt(H);
+  if (ldlt.info() != Eigen::Success) return information;
+  const Eigen::Matrix<double, 8, 8> H_inv = ldlt.solve(Eigen::Matrix<double, 8, 8>::Identity());
+  // Residual variance weighting: residuals larger than modelled (blur, occlusion, a poor fit) say the pose
+  // is less sure than the model alone.
+  const double variance_factor = std::max(1.0, chi2 / used);
+  Eigen::Matrix<double, 6, 6> C = variance_factor * (H_inv * M * H_inv).topLeftCorner<6, 6>();
+  // A pose that is not the images' optimum (given, not tracked; or stopped early) is off by at least the
+  // Gauss-Newton step that remains.
+  const Eigen::Matrix<double, 6, 1> step = -(H_inv * g).head<6>();
+  C.noalias() += step * step.transpose();
+  C = (0.5 * (C + C.transpose())).eval();
+  const Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt(C);
+  if (!C.allFinite() || llt.info() != Eigen::Success) return information;
+  information = llt.solve(Eigen::Matrix<double, 6, 6>::Identity());
+  return (0.5 * (information + information.transpose())).eval();
 }
 
 }  // namespace cnnslam::tracking

@@ -33,6 +33,9 @@ struct TrackerSettings {
   float max_residual_rms = 25.0f;         // grey levels, at the finest level: garbage, whatever the sequence
   float max_residual_ratio = 1.8f;        // vs the caller's typical rms of good frames, when it gives one
   double min_hessian_condition = 1e-7;    // min/max eigenvalue ratio of the pose block
+  // poseInformation(): a depth network's errors are smooth (a bias over whole regions), not independent per
+  // pixel, so they are taken as shared within each cell of a grid this many cells across the image.
+  int depth_error_grid = 4;
 };
 
 struct TrackingResult {
@@ -103,6 +106,17 @@ class DirectTracker {
   TrackingResult track(const ReferenceFrame& reference, const image::Pyramid& current,
                        const geometry::SE3& T_cur_ref_init, float a_init = 0.0f, float b_init = 0.0f,
                        float typical_rms = 0.0f, int finest_level = 0, bool rotation_only = false);
+
+  // The information (inverse covariance) of a tracked pose `r.T_cur_ref`, of the left twist [rho; phi] on
+  // it, at the finest level, for a pose graph to weight it by. The Gauss-Newton estimate's sandwich
+  // covariance H^-1 M H^-1 with brightness marginalised: image noise independent per pixel, the key-frame's
+  // inverse-depth errors (its variance map) shared within the cells of a depth_error_grid grid. The plain
+  // H^-1 takes depth errors as independent and is 5-50 times too sure (7-Scenes, renders). Zero when the
+  // pose is not determined (too few points).
+  // `relative_depth_sigma` >= 0 replaces the key-frame's variance map by one relative depth error for every
+  // point (one measured for the key-frame's depth as a whole).
+  Eigen::Matrix<double, 6, 6> poseInformation(const ReferenceFrame& reference, const image::Pyramid& current,
+                                              const TrackingResult& r, double relative_depth_sigma = -1) const;
 
  private:
   struct Normal {
