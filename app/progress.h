@@ -1,34 +1,48 @@
 #pragma once
 // A one-line progress bar on stderr when it is a terminal; silent otherwise (logs and CI stay clean).
+// Log lines (spdlog, stdout) share the terminal with it: installStatusAwareLogger() makes every log line first
+// erase the bar and draw it again after itself, so that a warning never lands in the middle of the bar.
 #include <chrono>
-#include <cstdio>
+#include <cstddef>
+#include <mutex>
+#include <string>
 
 namespace cnnslam::app {
+
+// The terminal's one status line (stderr). Thread-safe: log lines come from the workers too.
+class StatusLine {
+ public:
+  static StatusLine& instance();
+  void show(const std::string& text);  // replaces the line
+  void end();                          // leaves it where it is and moves on to a new line
+  // Runs `write` (which prints whole lines) with the status line erased, then draws it again.
+  template <typename F>
+  void around(F&& write) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (shown_) erase();
+    write();
+    if (shown_) draw();
+  }
+
+ private:
+  void erase() const;
+  void draw() const;
+  std::mutex mutex_;
+  std::string text_;
+  bool shown_ = false;
+};
+
+// The default logger with its usual format and colours, through StatusLine::around.
+void installStatusAwareLogger();
 
 class Progress {
  public:
   Progress(size_t total, bool enabled) : total_(total), enabled_(enabled), start_(std::chrono::steady_clock::now()) {}
-  void update(size_t done, int keyframes, int lost) {
-    if (!enabled_) return;
-    const auto now = std::chrono::steady_clock::now();
-    if (now - last_ < std::chrono::milliseconds(100) && done != total_) return;
-    last_ = now;
-    const double s = std::chrono::duration<double>(now - start_).count();
-    const double fps = s > 0 ? done / s : 0.0;
-    if (total_ > 0) {
-      const int width = 30;
-      const int filled = static_cast<int>(width * done / total_);
-      std::fprintf(stderr, "\r[%.*s%*s] %zu/%zu  %.1f fps  kf %d  lost %d ", filled,
-                   "##############################", width - filled, "", done, total_, fps, keyframes, lost);
-    } else {
-      std::fprintf(stderr, "\r%zu frames  %.1f fps  kf %d  lost %d ", done, fps, keyframes, lost);
-    }
-    std::fflush(stderr);
-    shown_ = true;
-  }
-  void finish() {
-    if (shown_) std::fprintf(stderr, "\n");
-  }
+  ~Progress() { finish(); }
+  Progress(const Progress&) = delete;
+  Progress& operator=(const Progress&) = delete;
+  void update(size_t done, int keyframes, int lost);
+  void finish();
 
  private:
   size_t total_;

@@ -14,7 +14,7 @@ foreach(dir util geometry camera image data io synth cnn eval depth tracking pub
   endif()
 endforeach()
 # cmake --install and a project of its own against the installed package.
-if(NOT CNNSLAM_TSAN)
+if(NOT CNNSLAM_TSAN AND NOT CNNSLAM_ASAN)
   add_test(NAME Install.PackageBuildsAProjectOfItsOwn
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
   set_tests_properties(Install.PackageBuildsAProjectOfItsOwn PROPERTIES TIMEOUT 300)

@@ -22,3 +22,9 @@ if(TARGET cnnslam_cli AND EXISTS /usr/bin/python3)
                    ${PROJECT_SOURCE_DIR}/../shared)
   set_tests_properties(CliModels.FetchIntoTheCacheAndChecksums PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
 endif()
+# The progress bar and log lines on one terminal (a pseudo-terminal; needs no data).
+if(TARGET cnnslam_cli AND EXISTS /usr/bin/python3)
+  add_test(NAME CliRun.ProgressAndLogLinesDoNotCollide
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_progress.py ${PROJECT_BINARY_DIR})
+  set_tests_properties(CliRun.ProgressAndLogLinesDoNotCollide PROPERTIES TIMEOUT 120)
+endif()

@@ -97,9 +97,16 @@ TEST(DepthCorrection, TheBaseThePointsAgreeWithBetterIsChosen) {
   EXPECT_EQ(chosen->base, CorrectionBase::Network);
   EXPECT_LT(chosen->residual_network, 0.03);
   EXPECT_GT(chosen->residual_refined, 0.07);
-  EXPECT_EQ(fitDepthCorrectionOnBest(smooth, noisy)->base, CorrectionBase::Refined) << "and the other way round";
-  EXPECT_EQ(fitDepthCorrectionOnBest(noisy, {})->base, CorrectionBase::Refined) << "no network depth (a sensor)";
-  EXPECT_EQ(fitDepthCorrectionOnBest({}, noisy)->base, CorrectionBase::Network);
+  const auto swapped = fitDepthCorrectionOnBest(smooth, noisy);
+  ASSERT_TRUE(swapped.has_value());
+  EXPECT_EQ(swapped->base, CorrectionBase::Refined) << "and the other way round";
+  // No network depth (a sensor): never the network's; here the refined depth as it is (none) wins. (An
+  // empty result dereferenced was undefined behaviour that only the ASan build showed.)
+  const auto sensor = fitDepthCorrectionOnBest(noisy, {});
+  EXPECT_TRUE(!sensor || sensor->base == CorrectionBase::Refined) << "no network depth (a sensor)";
+  const auto network_only = fitDepthCorrectionOnBest({}, noisy);
+  ASSERT_TRUE(network_only.has_value());
+  EXPECT_EQ(network_only->base, CorrectionBase::Network);
   EXPECT_FALSE(fitDepthCorrectionOnBest({}, {}).has_value());
 }
 

@@ -58,6 +58,14 @@ TEST(ImageIo, BadImagesAreClearErrors) {
   fs::copy_file(dir / "a.jpg", dir / "t.jpg");
   truncateFile(dir / "t.jpg", 0.6);
   expectErrorContaining([&] { io::readColorImage(dir / "t.jpg"); }, "t.jpg", "truncated JPEG");
+  // Cut short with an end-of-image marker written after the cut: the marker is there, the data is not.
+  fs::copy_file(dir / "a.jpg", dir / "e.jpg");
+  truncateFile(dir / "e.jpg", 0.6);
+  std::ofstream(dir / "e.jpg", std::ios::binary | std::ios::app) << "\xFF\xD9";
+  expectErrorContaining([&] { io::readColorImage(dir / "e.jpg"); }, "e.jpg", "ends early");
+  expectErrorContaining([&] { io::readDepthImage(dir / "e.jpg", 1.0, {}); }, "e.jpg", "ends early");
+  // The same bytes, whole: read (the check does not refuse good files).
+  EXPECT_EQ(io::readColorImage(dir / "a.jpg").size(), img.size());
   std::ofstream(dir / "junk.png") << "this is not a png at all, but it is long enough....IEND1234";
   expectErrorContaining([&] { io::readColorImage(dir / "junk.png"); }, "junk.png", "cannot decode");
   std::ofstream(dir / "empty.png");

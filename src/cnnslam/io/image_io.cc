@@ -6,6 +6,11 @@
 #include <string>
 #include <vector>
 
+#include <csetjmp>
+#include <cstdio>
+
+#include <jerror.h>
+#include <jpeglib.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -19,6 +24,56 @@ namespace {
 std::string lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
   return s;
+}
+
+// libjpeg's errors end the decode (longjmp back); its warnings are recorded: a stream whose image data ends
+// before the last block (a truncated file, even with an end-of-image marker written after the cut) is only
+// a warning to it, and OpenCV decodes such a file to a grey-padded image without a word.
+struct JpegErrors {
+  jpeg_error_mgr mgr;
+  std::jmp_buf jump;
+  bool data_ends_early = false;
+};
+
+void jpegErrorExit(j_common_ptr info) { std::longjmp(reinterpret_cast<JpegErrors*>(info->err)->jump, 1); }
+
+void jpegMessage(j_common_ptr info, int level) {
+  if (level >= 0) return;  // trace messages
+  const int code = info->err->msg_code;
+  if (code == JWRN_JPEG_EOF || code == JWRN_HIT_MARKER) reinterpret_cast<JpegErrors*>(info->err)->data_ends_early = true;
+}
+
+// Decodes the whole entropy-coded stream (at 1/8 scale, grey: every block is still read) and says whether
+// it ends early. `bytes` is the file's content.
+bool jpegEndsEarly(const std::vector<unsigned char>& bytes) {
+  jpeg_decompress_struct cinfo{};
+  JpegErrors errors;
+  cinfo.err = jpeg_std_error(&errors.mgr);
+  errors.mgr.error_exit = jpegErrorExit;
+  errors.mgr.emit_message = jpegMessage;
+  // Nothing with a destructor lives between setjmp and the longjmp: only C structs and a plain buffer.
+  static thread_local std::vector<unsigned char> row;
+  if (setjmp(errors.jump)) {
+    jpeg_destroy_decompress(&cinfo);
+    return true;  // a fatal error: not a whole image either
+  }
+  jpeg_create_decompress(&cinfo);
+  jpeg_mem_src(&cinfo, bytes.data(), static_cast<unsigned long>(bytes.size()));
+  jpeg_read_header(&cinfo, TRUE);
+  cinfo.scale_num = 1;
+  cinfo.scale_denom = 8;
+  cinfo.out_color_space = JCS_GRAYSCALE;
+  cinfo.dct_method = JDCT_IFAST;
+  cinfo.do_fancy_upsampling = FALSE;
+  jpeg_start_decompress(&cinfo);
+  row.resize(static_cast<std::size_t>(cinfo.output_width) * static_cast<std::size_t>(cinfo.output_components));
+  while (cinfo.output_scanline < cinfo.output_height) {
+    JSAMPROW rows[1] = {row.data()};
+    jpeg_read_scanlines(&cinfo, rows, 1);
+  }
+  jpeg_finish_decompress(&cinfo);
+  jpeg_destroy_decompress(&cinfo);
+  return errors.data_ends_early;
 }
 
 // Reads the last bytes to catch a truncated file that a decoder would silently pad.
@@ -44,6 +99,10 @@ void checkNotTruncated(const fs::path& path) {
     bool found = false;
     for (std::streamoff i = n - 2; i >= 0 && !found; --i) found = tail[i] == 0xFF && tail[i + 1] == 0xD9;
     if (!found) throw Error(path, "truncated JPEG (no end-of-image marker)");
+    std::vector<unsigned char> bytes(static_cast<std::size_t>(size));
+    in.seekg(0);
+    in.read(reinterpret_cast<char*>(bytes.data()), size);
+    if (!in || jpegEndsEarly(bytes)) throw Error(path, "truncated or corrupt JPEG (its image data ends early)");
   }
 }
 }  // namespace
