@@ -2,7 +2,7 @@
 # AddressSanitizer + UndefinedBehaviorSanitizer (float-cast-overflow included, every report fatal) over the
 # test suite: memory errors, leaks, overflows and out-of-range float-to-int conversions on the paths the tests
 # take, every bad-input test included. Left out: whole-sequence runs that take minutes each under ASan
-# (KeyframeGraph.*, Monocular.*, the CLI's end-to-end scripts); their code is that of the tests kept
+# (KeyframeGraph.*, Monocular.*, CliMonocular.*, the CLI's end-to-end scripts); their code is that of the tests kept
 # (odometry, tracker, bundle, graph pieces), and the release and TSan runs go through them.
 #   bash scripts/asan.sh [BUILD_DIR]   (default build-asan/; needs scripts/setup.sh's packages)
 # .ci/lsan.supp lists the leak reports that are libraries' own, not this project's.
@@ -15,5 +15,5 @@ export ASAN_OPTIONS="detect_leaks=1 abort_on_error=0 exitcode=67 detect_stack_us
 export LSAN_OPTIONS="suppressions=$PWD/.ci/lsan.supp print_suppressions=0"
 export UBSAN_OPTIONS="print_stacktrace=1 halt_on_error=1 exitcode=68"
 ctest --test-dir "$build" --output-on-failure -j"$(nproc)" --timeout 600 \
-  -E '^(KeyframeGraph\.|Monocular\.|CliRun\.|CliModels\.|Install\.|Python\.)'
+  -E '^(KeyframeGraph\.|Monocular\.|CliMonocular\.|CliRun\.|CliModels\.|Install\.|Python\.)'
 echo "asan: no reports"
