@@ -10,6 +10,7 @@
 #include <chrono>
 #include <future>
 #include <limits>
+#include <numeric>
 
 #include <opencv2/imgproc.hpp>
 
@@ -537,10 +538,16 @@ tracking::TrackingResult Odometry::trackHypotheses(const Keyframe& kf) {
         tracker_.track(ref, *current_, r1.T_cur_ref, r1.brightness_a, r1.brightness_b, 0, coarsest, false);
     scored.push_back({r2, r2.usable_share});
   }
-  std::stable_sort(scored.begin(), scored.end(), [](const Scored& a, const Scored& b) { return a.score > b.score; });
+  // Ranked through indices: libstdc++'s stable_sort moves the elements through a temporary buffer that
+  // ignores over-alignment, and a TrackingResult holds Eigen types aligned to 32 bytes under AVX (a
+  // misaligned vector store, SIGSEGV, on an AVX-512 machine).
+  std::vector<std::size_t> order(scored.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return scored[a].score > scored[b].score; });
   tracking::TrackingResult best;
   for (int i = 0; i < std::min<int>(settings_.recovery.hypotheses_tracked, static_cast<int>(scored.size())); ++i) {
-    const tracking::TrackingResult& c = scored[static_cast<size_t>(i)].coarse;
+    const tracking::TrackingResult& c = scored[order[static_cast<size_t>(i)]].coarse;
     tracking::TrackingResult r =
         tracker_.track(ref, *current_, c.T_cur_ref, c.brightness_a, c.brightness_b, typical_rms_);
     believe(kf, r, -1);
