@@ -17,6 +17,8 @@ PACKAGES=(
   # the browser viewer (cnnslam run --serve): its server, three.js; a headless browser for its test
   libcpp-httplib-dev libjs-three chromium-headless-shell
   libgtest-dev libgmock-dev libbenchmark-dev
+  # the readers' fuzz targets (libFuzzer; scripts/fuzz.sh)
+  clang-14 libclang-rt-14-dev
   # the Python module (build/python) and its test
   pybind11-dev python3-dev
   # test fixtures only (an independent numpy ATE; images for the Python API's test); never a runtime dependency

@@ -8,7 +8,7 @@ if(CNNSLAM_TSAN)
 endif()
 
 # Tests mirror src/cnnslam: one folder a module.
-foreach(dir util geometry camera image data io synth cnn eval depth tracking publish map optimize loop system viewer app python)
+foreach(dir util geometry camera image data io synth cnn eval depth tracking publish map optimize loop system viewer app python fuzz)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

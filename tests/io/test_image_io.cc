@@ -76,3 +76,45 @@ TEST(ImageIo, BadImagesAreClearErrors) {
   expectErrorContaining([&] { io::readDepthImage(dir / "d.png", 5000.0, {160, 120}); }, "d.png",
                         "expected 160x120");
 }
+
+// A corrupt header that claims a huge image must be refused before a decoder allocates for it (OpenCV's own
+// limit is 2^30 pixels: 3 GiB for a colour image); a fuzz input (tests/fuzz/) can claim any size.
+TEST(ImageIo, AHeaderClaimingOver100MegapixelsIsRefusedBeforeDecoding) {
+  test::TempDir dir;
+  cv::Mat img(24, 32, CV_8UC3);
+  cv::randu(img, 0, 255);
+  const auto patched = [&](const std::string& ext, const std::function<void(std::vector<uchar>&)>& patch) {
+    std::vector<uchar> bytes;
+    cv::imencode(ext, img, bytes);
+    patch(bytes);
+    const fs::path path = dir / ("huge" + ext);
+    std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+    return path;
+  };
+  const auto be16 = [](std::vector<uchar>& b, size_t at, unsigned v) {
+    b[at] = static_cast<uchar>(v >> 8);
+    b[at + 1] = static_cast<uchar>(v);
+  };
+  // PNG: IHDR's width and height (bytes 16-23, big-endian), 20000 x 20000; the CRC is not the point.
+  const auto png = patched(".png", [&](std::vector<uchar>& b) {
+    for (size_t at : {16u, 20u}) {
+      b[at] = b[at + 1] = 0;
+      be16(b, at + 2, 20000);
+    }
+  });
+  // JPEG: the baseline frame header (FF C0, length, precision, height, width).
+  const auto jpg = patched(".jpg", [&](std::vector<uchar>& b) {
+    for (size_t i = 0; i + 9 < b.size(); ++i)
+      if (b[i] == 0xFF && b[i + 1] == 0xC0) {
+        be16(b, i + 5, 20000);
+        be16(b, i + 7, 20000);
+        break;
+      }
+  });
+  expectErrorContaining([&] { io::readColorImage(png); }, "huge.png", "20000x20000 pixels, over the 100-megapixel");
+  expectErrorContaining([&] { io::readColorImage(jpg); }, "huge.jpg", "20000x20000 pixels, over the 100-megapixel");
+  expectErrorContaining([&] { io::readDepthImage(png, 5000.0); }, "huge.png", "100-megapixel");
+  // The limit is on pixels, not on files: an ordinary image still reads.
+  cv::imwrite((dir / "ok.png").string(), img);
+  EXPECT_EQ(io::readColorImage(dir / "ok.png").size(), img.size());
+}

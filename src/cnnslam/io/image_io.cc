@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -43,9 +44,19 @@ void jpegMessage(j_common_ptr info, int level) {
   if (code == JWRN_JPEG_EOF || code == JWRN_HIT_MARKER) reinterpret_cast<JpegErrors*>(info->err)->data_ends_early = true;
 }
 
+// The decoders allocate the whole image before reading its data, so a header that claims more pixels than
+// any camera gives (a corrupt or hostile file) is refused before decoding: 100 megapixels, over 10 times 4K.
+constexpr std::uint64_t kMaxImagePixels = 100'000'000;
+
+void checkImageSize(const fs::path& path, std::uint64_t width, std::uint64_t height) {
+  if (width * height > kMaxImagePixels)
+    throw Error(path, "image header says " + std::to_string(width) + "x" + std::to_string(height) +
+                          " pixels, over the 100-megapixel limit (corrupt?)");
+}
+
 // Decodes the whole entropy-coded stream (at 1/8 scale, grey: every block is still read) and says whether
-// it ends early. `bytes` is the file's content.
-bool jpegEndsEarly(const std::vector<unsigned char>& bytes) {
+// it ends early. `bytes` is the file's content; a size over the limit is thrown as an Error for `path`.
+bool jpegEndsEarly(const std::vector<unsigned char>& bytes, const fs::path& path) {
   jpeg_decompress_struct cinfo{};
   JpegErrors errors;
   cinfo.err = jpeg_std_error(&errors.mgr);
@@ -60,6 +71,11 @@ bool jpegEndsEarly(const std::vector<unsigned char>& bytes) {
   jpeg_create_decompress(&cinfo);
   jpeg_mem_src(&cinfo, bytes.data(), static_cast<unsigned long>(bytes.size()));
   jpeg_read_header(&cinfo, TRUE);
+  if (std::uint64_t{cinfo.image_width} * cinfo.image_height > kMaxImagePixels) {
+    const std::uint64_t w = cinfo.image_width, h = cinfo.image_height;
+    jpeg_destroy_decompress(&cinfo);
+    checkImageSize(path, w, h);  // throws (after the decoder's memory is freed, not across libjpeg's frames)
+  }
   cinfo.scale_num = 1;
   cinfo.scale_denom = 8;
   cinfo.out_color_space = JCS_GRAYSCALE;
@@ -90,6 +106,16 @@ void checkNotTruncated(const fs::path& path) {
     in.seekg(size - 8);
     in.read(tail, 8);
     if (std::string(tail, 4) != "IEND") throw Error(path, "truncated PNG (no IEND chunk)");
+    // Signature (8 bytes), then the IHDR chunk: length, "IHDR", width and height (big-endian).
+    unsigned char head[24];
+    in.seekg(0);
+    if (size >= 24 && in.read(reinterpret_cast<char*>(head), 24) && std::string(reinterpret_cast<char*>(head) + 12, 4) == "IHDR") {
+      const auto be32 = [&](int i) {
+        return (std::uint64_t{head[i]} << 24) | (std::uint64_t{head[i + 1]} << 16) | (std::uint64_t{head[i + 2]} << 8) |
+               std::uint64_t{head[i + 3]};
+      };
+      checkImageSize(path, be32(16), be32(20));
+    }
   } else if (ext == ".jpg" || ext == ".jpeg") {
     // A JPEG ends with the EOI marker FF D9 (some writers pad a few bytes after it).
     const std::streamoff n = std::min<std::streamoff>(size, 64);
@@ -102,7 +128,7 @@ void checkNotTruncated(const fs::path& path) {
     std::vector<unsigned char> bytes(static_cast<std::size_t>(size));
     in.seekg(0);
     in.read(reinterpret_cast<char*>(bytes.data()), size);
-    if (!in || jpegEndsEarly(bytes)) throw Error(path, "truncated or corrupt JPEG (its image data ends early)");
+    if (!in || jpegEndsEarly(bytes, path)) throw Error(path, "truncated or corrupt JPEG (its image data ends early)");
   }
 }
 }  // namespace
@@ -117,6 +143,8 @@ cv::Mat readColorImage(const fs::path& path) {
   if (image.depth() != CV_8U) throw Error(path, "unsupported colour image type (expected 8 or 16 bit)");
   if (image.channels() == 1) cv::cvtColor(image, image, cv::COLOR_GRAY2BGR);
   else if (image.channels() == 4) cv::cvtColor(image, image, cv::COLOR_BGRA2BGR);
+  else if (image.channels() != 3)
+    throw Error(path, "unsupported colour image with " + std::to_string(image.channels()) + " channels");
   return image;
 }
 

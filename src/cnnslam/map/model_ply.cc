@@ -2,6 +2,7 @@
 
 #include <bit>
 #include <charconv>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -111,6 +112,9 @@ std::vector<ModelPoint> readModelPly(const std::filesystem::path& path) {
     m.colour_bgr = cv::Vec3b(b, g, r);
     m.confidence = get<float>(p);
     m.label = get<int>(p);
+    // Positions and confidences are used as numbers (bounds, rendering, meshing): NaN or inf is corruption.
+    if (!m.position_w.allFinite() || !std::isfinite(m.confidence))
+      throw Error(path, "point " + std::to_string(&m - points.data()) + " has a non-finite position or confidence");
   }
   return points;
 }
