@@ -115,6 +115,7 @@ void KeyframeGraph::loadMap(const std::vector<MapKeyframe>& keyframes) {
     odometry_poses_.emplace(m.id, m.T_w_kf);
     nodes_[m.id] = std::move(node);
   }
+  dropOldPyramids();
 }
 
 loop::LoopDetector::Features KeyframeGraph::buildNode(Node& node, const cv::Mat& depth_var_m2,
@@ -125,9 +126,7 @@ loop::LoopDetector::Features KeyframeGraph::buildNode(Node& node, const cv::Mat&
                 " and its depth " + std::to_string(node.depth_m.cols) + "x" + std::to_string(node.depth_m.rows) +
                 "; the processing camera is " + std::to_string(camera_.width()) + "x" +
                 std::to_string(camera_.height()));
-  node.pyramid = std::make_unique<image::Pyramid>(camera_.width(), camera_.height(), levels_);
-  node.pyramid->build(node.gray8);
-  node.reference.build(*node.pyramid, camera_, node.depth_m, depth_var_m2, selection_);
+  node.reference.build(pyramidOf(node), camera_, node.depth_m, depth_var_m2, selection_);
   // Features on the input-resolution image where there is one: at 320x240 the essential matrix's rotation
   // is about 1 degree worse on 7-Scenes (2.5 against 1.5 degrees mean error between successive key-frames).
   const cv::Mat& feature_image = gray8_detail.empty() ? node.gray8 : gray8_detail;
@@ -204,6 +203,21 @@ void KeyframeGraph::run() {
   }
 }
 
+const image::Pyramid& KeyframeGraph::pyramidOf(const Node& node) const {
+  if (!node.pyramid) {
+    node.pyramid = std::make_unique<image::Pyramid>(camera_.width(), camera_.height(), levels_);
+    node.pyramid->build(node.gray8);
+  }
+  return *node.pyramid;
+}
+
+void KeyframeGraph::dropOldPyramids() {
+  int kept = 0;
+  for (auto it = nodes_.rbegin(); it != nodes_.rend(); ++it)
+    if (kept < kKeptPyramids) ++kept;
+    else it->second->pyramid.reset();
+}
+
 double KeyframeGraph::depthRatio(const Node& a, const Node& b, const geometry::SE3& T_b_a) const {
   const tracking::LevelPoints& pts = a.reference.level(0);
   const Eigen::Matrix3f R = T_b_a.rotationMatrix().cast<float>();
@@ -228,7 +242,7 @@ double KeyframeGraph::depthRatio(const Node& a, const Node& b, const geometry::S
 std::optional<tracking::TrackingResult> KeyframeGraph::trackKeyframe(const Node& ref, const Node& cur,
                                                                      const geometry::SE3& T_cur_ref_init) {
   const tracking::TrackingResult r =
-      tracker_.track(ref.reference, *cur.pyramid, T_cur_ref_init, 0.0f, 0.0f, 0.0f, settings_.align_finest_level);
+      tracker_.track(ref.reference, pyramidOf(cur), T_cur_ref_init, 0.0f, 0.0f, 0.0f, settings_.align_finest_level);
   if (!r.ok) {
     spdlog::debug("align {} -> {}: {} (usable {:.2f}, rms {:.1f})", ref.id, cur.id, r.failure, r.usable_share,
                   r.residual_rms);
@@ -274,7 +288,7 @@ std::optional<KeyframeGraph::Measurement> KeyframeGraph::align(const Node& a, co
   Measurement m{*S, std::nullopt};
   if (settings_.measured_information) {
     const std::optional<Matrix6> I = edgeInformation(
-        tracker_.poseInformation(a.reference, *b.pyramid, *forward, depthError(a.bundle_depths)), S->so3());
+        tracker_.poseInformation(a.reference, pyramidOf(b), *forward, depthError(a.bundle_depths)), S->so3());
     if (I) {
       // The two directions are two estimates of one pose: their difference d (the backward one perturbs the
       // forward one on the right) measures the error, d d^T / 2, where the model says less.
@@ -515,6 +529,7 @@ void KeyframeGraph::addEdge(const Node& from, const Node& to, const geometry::Si
 }
 
 void KeyframeGraph::process(const publish::KeyframeReport& r) {
+  dropOldPyramids();
   auto node = std::make_unique<Node>();
   node->id = r.id;
   node->parent_id = r.parent_id;
@@ -573,7 +588,7 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
     tracking::TrackingResult tracked;
     tracked.T_cur_ref = T_p_k.inverse();
     tracking_information = edgeInformation(
-        tracker_.poseInformation(parent->reference, *k.pyramid, tracked, depthError(parent->bundle_depths)), T_p_k.so3());
+        tracker_.poseInformation(parent->reference, pyramidOf(k), tracked, depthError(parent->bundle_depths)), T_p_k.so3());
   }
   if (R_p_k) {
     S_p_k = geometry::Sim3(*R_p_k, T_p_k.translation(), 1.0 / rho);

@@ -168,7 +168,9 @@ class KeyframeGraph : public publish::OutputSink {
     geometry::SE3 T_w_kf_odometry;
     cv::Mat depth_m, gray8;
     cv::Mat network_depth_m;  // the network's own, at the map's scale (empty without a network)
-    std::unique_ptr<image::Pyramid> pyramid;
+    // Built from gray8 when an alignment needs it (pyramidOf) and dropped again for all but the newest
+    // key-frames: 21 bytes a pixel, the largest part of a node, and rebuilt exactly (about a millisecond).
+    mutable std::unique_ptr<image::Pyramid> pyramid;
     tracking::ReferenceFrame reference;
     // Feature -> (its depth map's depth, the bundle adjustment's in the same units); the latest window's.
     std::map<int, std::pair<float, float>> bundle_depths;
@@ -184,6 +186,11 @@ class KeyframeGraph : public publish::OutputSink {
   // reference, and extracts its features (on `gray8_detail` where given, else its image). Throws
   // cnnslam::Error for sizes it cannot use.
   loop::LoopDetector::Features buildNode(Node& node, const cv::Mat& depth_var_m2, const cv::Mat& gray8_detail);
+  // The node's pyramid, built again from its image if it was dropped.
+  const image::Pyramid& pyramidOf(const Node& node) const;
+  // Drops the pyramids of all but the kKeptPyramids newest nodes (memory stays bounded by them).
+  void dropOldPyramids();
+  static constexpr int kKeptPyramids = 8;
   // Median of (b's depth) / (a's point depth seen from b) over a's reference points: b's depth units per a's.
   double depthRatio(const Node& a, const Node& b, const geometry::SE3& T_b_a) const;
   // Direct alignment of `cur` against `ref` from T_cur_ref_init (ref's units); T_cur_ref when it converged.
