@@ -2,6 +2,12 @@
 // its points, labels are voted across key-frames, and the PLY files round-trip.
 #include <gtest/gtest.h>
 
+#include <csignal>
+#include <cstring>
+
+#include <sys/resource.h>
+#include <limits>
+
 #include <fstream>
 
 #include <opencv2/imgproc.hpp>
@@ -129,6 +135,124 @@ TEST(GlobalModel, LabelsAreVotedAcrossKeyframes) {
                Error);
 }
 
+// A spilled model (samples in a file, issue 19's bounded memory) is the same model, bit for bit: with class
+// probabilities, a replaced key-frame, a depth correction and a moved key-frame. The file is unlinked.
+TEST(GlobalModel, ASpilledModelIsTheSameModelAndLeavesNoFile) {
+  const Rendered r = render(30);
+  test::TempDir dir("cnnslam_spill");
+  map::GlobalModelSettings spill_settings;
+  spill_settings.spill_dir = dir.path();
+  map::GlobalModel memory, spilled(spill_settings);
+  const auto probs = [&](int i) {
+    std::vector<cv::Mat> m(3);
+    for (int k = 0; k < 3; ++k) m[k] = cv::Mat(r.frames[i].depth_m.size(), CV_32F, cv::Scalar(0.2f + 0.1f * ((k + i) % 3)));
+    return m;
+  };
+  for (map::GlobalModel* model : {&memory, &spilled}) {
+    for (int i : {0, 10, 20, 29})
+      model->setKeyframe(i, *r.frames[i].T_w_c_gt, r.frames[i].depth_m, variance(r.frames[i].depth_m, 0.02),
+                         r.frames[i].image_bgr, r.camera, probs(i));
+    model->setKeyframe(10, *r.frames[12].T_w_c_gt, r.frames[12].depth_m, variance(r.frames[12].depth_m, 0.02),
+                       r.frames[12].image_bgr, r.camera, probs(12));
+    EXPECT_TRUE(model->scaleKeyframeDepth(20, [](float u, float v) { return 0.9f + 0.2f * u * v; }));
+    EXPECT_TRUE(model->setKeyframePose(29, geometry::Sim3::fromSE3(*r.frames[28].T_w_c_gt, 1.1)));
+  }
+  map::ModelStats a_stats, b_stats;
+  const auto a = memory.fuse(&a_stats);
+  const auto b = spilled.fuse(&b_stats);
+  ASSERT_GT(a.size(), 1000u);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(a_stats.multi_view_points, b_stats.multi_view_points);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a[i].position_w, b[i].position_w) << i;
+    ASSERT_EQ(a[i].normal_w, b[i].normal_w) << i;
+    ASSERT_EQ(a[i].colour_bgr, b[i].colour_bgr) << i;
+    ASSERT_EQ(a[i].confidence, b[i].confidence) << i;
+    ASSERT_EQ(a[i].label, b[i].label) << i;
+    ASSERT_EQ(a[i].label_probability, b[i].label_probability) << i;
+  }
+  EXPECT_TRUE(std::filesystem::is_empty(dir.path())) << "the spill file is unlinked";
+  // A folder where no file can be made is a clear error naming it.
+  map::GlobalModelSettings missing;
+  missing.spill_dir = dir.path() / "missing";
+  try {
+    map::GlobalModel model(missing);
+    FAIL() << "a missing spill folder must be an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("missing"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("spill file"), std::string::npos) << e.what();
+  }
+}
+
+// A spill file that cannot take a key-frame (a full disk; here a file-size limit) keeps it in memory: the
+// model is still whole and the same.
+TEST(GlobalModel, ASpillFileThatCannotTakeMoreKeepsTheKeyframesInMemory) {
+  const Rendered r = render(20);
+  test::TempDir dir("cnnslam_spill_full");
+  map::GlobalModelSettings spill_settings;
+  spill_settings.spill_dir = dir.path();
+  map::GlobalModel memory, spilled(spill_settings);
+  for (int i : {0, 19}) {
+    memory.setKeyframe(i, *r.frames[i].T_w_c_gt, r.frames[i].depth_m, variance(r.frames[i].depth_m, 0.02),
+                       r.frames[i].image_bgr, r.camera);
+  }
+  // Writes past 4 kB fail with EFBIG (SIGXFSZ ignored) while the limit holds.
+  rlimit old{};
+  ASSERT_EQ(getrlimit(RLIMIT_FSIZE, &old), 0);
+  const auto old_handler = std::signal(SIGXFSZ, SIG_IGN);
+  rlimit small = old;
+  small.rlim_cur = 4096;
+  ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &small), 0);
+  for (int i : {0, 19})
+    spilled.setKeyframe(i, *r.frames[i].T_w_c_gt, r.frames[i].depth_m, variance(r.frames[i].depth_m, 0.02),
+                        r.frames[i].image_bgr, r.camera);
+  setrlimit(RLIMIT_FSIZE, &old);
+  std::signal(SIGXFSZ, old_handler);
+  const auto a = memory.fuse();
+  const auto b = spilled.fuse();
+  ASSERT_GT(a.size(), 500u);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a[i].position_w, b[i].position_w) << i;
+}
+
+// A depth correction whose write-back fails keeps the corrected key-frame, its class probabilities too, in
+// memory: the same model as one never spilled.
+TEST(GlobalModel, ACorrectionTheSpillFileCannotTakeStaysInMemory) {
+  const Rendered r = render(20);
+  test::TempDir dir("cnnslam_spill_correct");
+  map::GlobalModelSettings spill_settings;
+  spill_settings.spill_dir = dir.path();
+  map::GlobalModel memory, spilled(spill_settings);
+  std::vector<cv::Mat> probs(3);
+  for (int k = 0; k < 3; ++k) probs[k] = cv::Mat(r.frames[0].depth_m.size(), CV_32F, cv::Scalar(0.1f + 0.3f * k));
+  for (map::GlobalModel* model : {&memory, &spilled})
+    for (int i : {0, 19})
+      model->setKeyframe(i, *r.frames[i].T_w_c_gt, r.frames[i].depth_m, variance(r.frames[i].depth_m, 0.02),
+                         r.frames[i].image_bgr, r.camera, probs);
+  const auto correction = [](float u, float v) { return 0.8f + 0.3f * u + 0.1f * v; };
+  EXPECT_TRUE(memory.scaleKeyframeDepth(19, correction));
+  // Key-frame 19 lies past the first 4 kB of the file: its write-back fails with EFBIG.
+  rlimit old{};
+  ASSERT_EQ(getrlimit(RLIMIT_FSIZE, &old), 0);
+  const auto old_handler = std::signal(SIGXFSZ, SIG_IGN);
+  rlimit small = old;
+  small.rlim_cur = 4096;
+  ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &small), 0);
+  const bool scaled = spilled.scaleKeyframeDepth(19, correction);
+  setrlimit(RLIMIT_FSIZE, &old);
+  std::signal(SIGXFSZ, old_handler);
+  EXPECT_TRUE(scaled);
+  const auto a = memory.fuse();
+  const auto b = spilled.fuse();
+  ASSERT_GT(a.size(), 500u);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a[i].position_w, b[i].position_w) << i;
+    ASSERT_EQ(a[i].label, b[i].label) << i;
+    ASSERT_EQ(a[i].label_probability, b[i].label_probability) << i;
+  }
+}
+
 TEST(ModelPly, RoundTripsAndNamesATruncatedFile) {
   test::TempDir dir("cnnslam_ply");
   std::vector<map::ModelPoint> points(3);
@@ -181,8 +305,16 @@ TEST(ModelPly, AHugeAnnouncedCountOrABadHeaderIsAnErrorNotAnAllocation) {
                                                "end_header\n");
   const auto no_end = write("noend.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 0\n" + props);
   const auto not_ply = write("notply.ply", "hello\n");
+  // One point whose x is NaN: accepted until the fuzz target checked it (a viewer's bounds and a mesher take
+  // positions as finite).
+  std::string nan_point(35, '\0');
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::memcpy(nan_point.data(), &nan, sizeof nan);
+  const auto nan_ply = write("nan.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 1\n" + props +
+                                            "end_header\n" + nan_point);
   for (const auto& [path, words] : std::vector<std::pair<std::filesystem::path, std::string>>{
-           {huge, "truncated"}, {bad_count, "vertex count"}, {no_end, "end_header"}, {not_ply, "not a PLY"}}) {
+           {huge, "truncated"}, {bad_count, "vertex count"}, {no_end, "end_header"}, {not_ply, "not a PLY"},
+           {nan_ply, "point 0 has a non-finite position"}}) {
     try {
       map::readModelPly(path);
       ADD_FAILURE() << path << " was accepted";

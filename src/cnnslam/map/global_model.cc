@@ -1,12 +1,100 @@
 #include "cnnslam/map/global_model.h"
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
+#include <type_traits>
 #include <unordered_map>
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <spdlog/spdlog.h>
 
 #include "cnnslam/util/error.h"
 
 namespace cnnslam::map {
+
+// An unlinked file of the key-frames' samples: nothing is left behind by any ending, a kill included.
+class GlobalModel::SpillFile {
+ public:
+  explicit SpillFile(std::filesystem::path dir) : dir_(std::move(dir)) {
+    fd_ = ::open(dir_.c_str(), O_TMPFILE | O_RDWR | O_CLOEXEC, 0600);
+    if (fd_ < 0) {  // a file system without O_TMPFILE: a named file, unlinked at once
+      std::string name = (dir_ / "cnnslam_model.XXXXXX").string();
+      fd_ = ::mkostemp(name.data(), O_CLOEXEC);
+      if (fd_ >= 0) ::unlink(name.c_str());
+    }
+    if (fd_ < 0) fail("cannot make the global model's spill file", errno);
+  }
+  ~SpillFile() { ::close(fd_); }
+  SpillFile(const SpillFile&) = delete;
+  SpillFile& operator=(const SpillFile&) = delete;
+
+  std::int64_t append(const void* data, std::size_t bytes) {
+    const std::int64_t at = end_;
+    write(at, data, bytes);
+    end_ += static_cast<std::int64_t>(bytes);
+    return at;
+  }
+  void write(std::int64_t at, const void* data, std::size_t bytes) {
+    const char* p = static_cast<const char*>(data);
+    while (bytes > 0) {
+      const ssize_t n = ::pwrite(fd_, p, bytes, at);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) fail("cannot write the global model's spill file", n < 0 ? errno : ENOSPC);
+      p += n;
+      bytes -= static_cast<std::size_t>(n);
+      at += n;
+    }
+  }
+  void read(std::int64_t at, void* data, std::size_t bytes) const {
+    char* p = static_cast<char*>(data);
+    while (bytes > 0) {
+      const ssize_t n = ::pread(fd_, p, bytes, at);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) fail("cannot read the global model's spill file back", n < 0 ? errno : EIO);
+      p += n;
+      bytes -= static_cast<std::size_t>(n);
+      at += n;
+    }
+  }
+
+ private:
+  [[noreturn]] void fail(const std::string& what, int error) const {
+    throw Error(dir_, what + ": " + std::strerror(error));
+  }
+  std::filesystem::path dir_;
+  int fd_ = -1;
+  std::int64_t end_ = 0;
+};
+
+GlobalModel::GlobalModel(GlobalModelSettings settings) : settings_(std::move(settings)) {
+  if (!settings_.spill_dir.empty()) spill_ = std::make_unique<SpillFile>(settings_.spill_dir);
+}
+GlobalModel::~GlobalModel() = default;
+GlobalModel::GlobalModel(GlobalModel&&) noexcept = default;
+GlobalModel& GlobalModel::operator=(GlobalModel&&) noexcept = default;
+
+void GlobalModel::loadSamples(const Contribution& c, std::vector<Sample>& samples) const {
+  // Samples go to the file as their bytes: plain floats and bytes (Eigen's fixed-size vectors and cv::Vec
+  // are arrays), read back into the same build's layout.
+  static_assert(std::is_trivially_destructible_v<Sample> && std::is_standard_layout_v<Sample>);
+  samples.resize(c.spilled);
+  spill_->read(c.offset, samples.data(), samples.size() * sizeof(Sample));
+}
+
+void GlobalModel::loadProbabilities(const Contribution& c, std::vector<float>& probabilities) const {
+  probabilities.resize(c.spilled_probabilities);
+  spill_->read(c.offset + static_cast<std::int64_t>(c.spilled * sizeof(Sample)), probabilities.data(),
+               probabilities.size() * sizeof(float));
+}
+
+void GlobalModel::warnSpillFailed(const char* problem) {
+  if (!warned_spill_) spdlog::warn("global model: {}; key-frames stay in memory", problem);
+  warned_spill_ = true;
+}
 
 void GlobalModel::setKeyframe(int id, const geometry::SE3& T_w_kf, const cv::Mat& depth, const cv::Mat& var,
                               const cv::Mat& bgr, const camera::PinholeCamera& camera,
@@ -70,16 +158,45 @@ void GlobalModel::setKeyframe(int id, const geometry::SE3& T_w_kf, const cv::Mat
     c.median_depth = *mid;
     c.footprint = static_cast<float>(*mid * stride / camera.fx());
   }
+  if (spill_) {
+    // A file that cannot take it (a full disk) leaves the key-frame in memory: the model stays whole.
+    try {
+      const std::int64_t offset = spill_->append(c.samples.data(), c.samples.size() * sizeof(Sample));
+      spill_->append(c.probabilities.data(), c.probabilities.size() * sizeof(float));
+      c.offset = offset;
+      c.spilled = c.samples.size();
+      c.spilled_probabilities = c.probabilities.size();
+      std::vector<Sample>().swap(c.samples);
+      std::vector<float>().swap(c.probabilities);
+    } catch (const Error& e) {
+      warnSpillFailed(e.what());
+    }
+  }
   keyframes_[id] = std::move(c);
 }
 
 bool GlobalModel::scaleKeyframeDepth(int id, const std::function<float(float, float)>& factor) {
   auto it = keyframes_.find(id);
   if (it == keyframes_.end()) return false;
-  const Eigen::Vector4f& k = it->second.uv_from_ray;
-  for (Sample& s : it->second.samples) {
+  Contribution& c = it->second;
+  std::vector<Sample> spilled;
+  if (c.offset >= 0) loadSamples(c, spilled);
+  const Eigen::Vector4f& k = c.uv_from_ray;
+  for (Sample& s : c.offset >= 0 ? spilled : c.samples) {
     if (!(s.p_kf.z() > 0)) continue;
     s.p_kf *= factor(k[0] * s.p_kf.x() / s.p_kf.z() + k[2], k[1] * s.p_kf.y() / s.p_kf.z() + k[3]);
+  }
+  if (c.offset >= 0) {
+    try {
+      spill_->write(c.offset, spilled.data(), spilled.size() * sizeof(Sample));
+    } catch (const Error& e) {
+      // Kept in memory instead: the correction is not lost.
+      warnSpillFailed(e.what());
+      loadProbabilities(c, c.probabilities);
+      c.samples = std::move(spilled);
+      c.offset = -1;
+      c.spilled = c.spilled_probabilities = 0;
+    }
   }
   return true;
 }
@@ -123,12 +240,20 @@ std::vector<ModelPoint> GlobalModel::fuse(ModelStats* stats) const {
   const double voxel = settings_.voxel_pixels * medians[medians.size() / 2];
 
   std::unordered_map<Eigen::Vector3i, Accumulator, KeyHash, KeyEq> voxels;
+  std::vector<Sample> spilled;
+  std::vector<float> spilled_probabilities;
   for (const auto& [id, c] : keyframes_) {
     const Eigen::Matrix3f R = c.S_w_kf.rotationMatrix().cast<float>();
     const float scale = static_cast<float>(c.S_w_kf.scale());
     const Eigen::Vector3f t = c.S_w_kf.translation().cast<float>();
-    for (std::size_t i = 0; i < c.samples.size(); ++i) {
-      const Sample& s = c.samples[i];
+    if (c.offset >= 0) {
+      loadSamples(c, spilled);
+      loadProbabilities(c, spilled_probabilities);
+    }
+    const std::vector<Sample>& samples = c.offset >= 0 ? spilled : c.samples;
+    const std::vector<float>& probabilities = c.offset >= 0 ? spilled_probabilities : c.probabilities;
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      const Sample& s = samples[i];
       const Eigen::Vector3f p = scale * (R * s.p_kf) + t;
       const Eigen::Array3d cell = (p.cast<double>() / voxel).array().floor();
       if (!cell.allFinite() || cell.abs().maxCoeff() > 2e9) continue;  // a diverged pose: not in the model
@@ -145,8 +270,8 @@ std::vector<ModelPoint> GlobalModel::fuse(ModelStats* stats) const {
         // One observation (and one vote) per key-frame, however many of its pixels fall in the voxel.
         a.last_keyframe = id;
         ++a.observations;
-        if (num_classes_ > 0 && !c.probabilities.empty()) {
-          const float* prob = &c.probabilities[i * static_cast<std::size_t>(num_classes_)];
+        if (num_classes_ > 0 && !probabilities.empty()) {
+          const float* prob = &probabilities[i * static_cast<std::size_t>(num_classes_)];
           if (a.histogram.empty()) a.histogram.assign(static_cast<std::size_t>(num_classes_), 0.0f);
           const int own = static_cast<int>(std::max_element(prob, prob + num_classes_) - prob);
           for (int k = 0; k < num_classes_; ++k) a.histogram[static_cast<std::size_t>(k)] += prob[k];

@@ -7,7 +7,9 @@
 // re-placed by setting its pose; fuse() builds the model from all contributions at their current poses.
 // Elements are voxels about one sample spacing wide at the scene's depth (monocular maps have arbitrary units).
 #include <cstdint>
+#include <filesystem>
 #include <functional>
+#include <memory>
 #include <map>
 #include <vector>
 
@@ -35,6 +37,10 @@ struct GlobalModelSettings {
   int stride = 2;                   // key-frame pixels taken every stride-th row and column
   double max_relative_sigma = 0.15; // pixels whose sigma / depth is above this are left out (too uncertain)
   double voxel_pixels = 1.0;        // element size: this many sampled pixels' footprint at the median depth
+  // Non-empty: the key-frames' samples (about 0.6 MB a key-frame at 320x240, more with classes) live in an
+  // unlinked file in this folder, not in memory, and are read back where they are used (fuse, a depth
+  // correction); the file goes with the process, however it ends. The model is the same either way.
+  std::filesystem::path spill_dir;
 };
 
 struct ModelStats {
@@ -47,7 +53,11 @@ struct ModelStats {
 
 class GlobalModel {
  public:
-  explicit GlobalModel(GlobalModelSettings settings = {}) : settings_(settings) {}
+  // Throws cnnslam::Error when settings.spill_dir is given and no file can be made there.
+  explicit GlobalModel(GlobalModelSettings settings = {});
+  ~GlobalModel();
+  GlobalModel(GlobalModel&&) noexcept;
+  GlobalModel& operator=(GlobalModel&&) noexcept;
 
   // Adds (or replaces) key-frame `id`: depth / variance (CV_32F, 0 = unknown), colour (CV_8UC3), all at
   // `camera`'s resolution; `class_probabilities` (one CV_32F map per class, same size) may be empty.
@@ -72,15 +82,25 @@ class GlobalModel {
   };
   struct Contribution {
     geometry::Sim3 S_w_kf;
-    std::vector<Sample> samples;
+    std::vector<Sample> samples;  // empty when spilled: then `spilled` of them at `offset` in the spill file
     Eigen::Vector4f uv_from_ray;  // (fx / w, fy / h, (cx + 0.5) / w, (cy + 0.5) / h): a point's image position
     std::vector<float> probabilities;  // num_classes per sample, in sample order
     float median_depth = 0;
     float footprint = 0;  // the sample spacing at the median depth (map units)
+    std::size_t spilled = 0, spilled_probabilities = 0;
+    std::int64_t offset = -1;
   };
+  class SpillFile;
+  // A spilled contribution's samples, and its class probabilities, read back from the spill file.
+  void loadSamples(const Contribution& c, std::vector<Sample>& samples) const;
+  void loadProbabilities(const Contribution& c, std::vector<float>& probabilities) const;
+  // Once a run: the spill file could not take a key-frame, which stays in memory.
+  void warnSpillFailed(const char* problem);
   GlobalModelSettings settings_;
   std::map<int, Contribution> keyframes_;
   int num_classes_ = 0;
+  std::unique_ptr<SpillFile> spill_;
+  bool warned_spill_ = false;
 };
 
 }  // namespace cnnslam::map

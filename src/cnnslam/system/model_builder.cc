@@ -14,8 +14,27 @@
 namespace cnnslam::system {
 namespace fs = std::filesystem;
 
+namespace {
+// The key-frames' samples go to a file in the temporary folder ($TMPDIR), so that the model does not hold a
+// long run's memory; in memory where none can be made there.
+map::GlobalModel spilledModel() {
+  map::GlobalModelSettings settings;
+  std::error_code ec;
+  settings.spill_dir = fs::temp_directory_path(ec);
+  if (!ec) {
+    try {
+      return map::GlobalModel(settings);
+    } catch (const Error& e) {
+      spdlog::warn("global model: {}; its samples stay in memory", e.what());
+    }
+  }
+  settings.spill_dir.clear();
+  return map::GlobalModel(settings);
+}
+}  // namespace
+
 ModelBuilder::ModelBuilder(camera::PinholeCamera processing_camera, cnn::Segmenter* segmenter)
-    : camera_(std::move(processing_camera)), segmenter_(segmenter) {}
+    : camera_(std::move(processing_camera)), segmenter_(segmenter), model_(spilledModel()) {}
 
 void ModelBuilder::onKeyframe(const publish::KeyframeReport& r) {
   if (!r.final || r.depth_m.empty() || r.image_bgr.empty()) return;

@@ -303,7 +303,8 @@ std::string System::finish(bool after_error) {
           }
       std::string correction_error;
       try {
-        // The model first: it is in memory; the maps' files may fail (a full disk), leaving each file valid.
+        // The model first: a full disk does not stop it (a spill file that cannot take a correction keeps the
+        // key-frame in memory); the maps' files may fail there, leaving each file valid.
         model_->applyDepthCorrections(corrections);
         keyframe_maps_->applyDepthCorrections(corrections);
       } catch (const std::exception& e) {
