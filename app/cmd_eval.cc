@@ -1,7 +1,9 @@
 // `cnnslam eval`: trajectory (ATE, RPE) and depth accuracy against ground truth, with the numbers the field's
-// tools give (TUM's evaluate_ate.py / evaluate_rpe.py, evo), a table on stdout and optional JSON / SVG.
+// tools give (TUM's evaluate_ate.py / evaluate_rpe.py, evo), a table on stdout and optional JSON / SVG; and a
+// run's global model against the surface the dataset's depth images give (`eval surface`).
 #include <algorithm>
 #include <cctype>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -16,8 +18,11 @@
 #include "cnnslam/eval/plot_svg.h"
 #include "cnnslam/eval/report.h"
 #include "cnnslam/eval/rpe.h"
+#include "cnnslam/eval/surface_metrics.h"
+#include "cnnslam/io/frame_source.h"
 #include "cnnslam/io/image_io.h"
 #include "cnnslam/io/trajectory_tum.h"
+#include "cnnslam/map/model_ply.h"
 #include "cnnslam/util/atomic_file.h"
 #include "cnnslam/util/error.h"
 #include "commands.h"
@@ -208,6 +213,97 @@ void runDepth(const DepthArgs& a) {
   writeJson(a.json, j);
 }
 
+// -------------------------------------------------------------------------------------------- surface
+struct SurfaceArgs {
+  std::string dataset, run, model, trajectory, calib, align = "sim3", json;
+  int stride = 5;
+  double voxel_m = 0.02, max_depth_m = 4.0, cap_m = 2.0, max_dt_s = 0.02;
+  double model_voxel_m = 0;  // > 0: the model voxel-downsampled (in the ground-truth frame) before comparing
+};
+
+double secondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+void runSurface(const SurfaceArgs& a) {
+  checkOutputPath(a.json);
+  const fs::path run(a.run);
+  std::error_code ec;
+  if (!fs::is_directory(run, ec)) throw Error(run, "run folder does not exist");
+  const fs::path model_path = a.model.empty() ? run / "map.ply" : fs::path(a.model);
+  const fs::path trajectory_path = a.trajectory.empty() ? run / "trajectory.txt" : fs::path(a.trajectory);
+  const eval::Alignment alignment = eval::parseAlignment(a.align);
+  const auto start = std::chrono::steady_clock::now();
+
+  // Inputs first (cheap), so that a missing file is reported before the reference is built.
+  const std::vector<map::ModelPoint> model = map::readModelPly(model_path);
+  if (model.empty()) throw Error(model_path, "the model has no points");
+  const data::Trajectory est = io::readTrajectoryTum(trajectory_path);
+  if (est.empty()) throw Error(trajectory_path, "the trajectory has no poses");
+  io::DatasetOptions dataset_options;
+  if (!a.calib.empty()) dataset_options.camera_yaml = a.calib;
+  const std::unique_ptr<io::Dataset> dataset = io::openDataset(a.dataset, dataset_options);
+  if (!dataset->hasGroundTruth()) throw Error(fs::path(a.dataset), "the dataset has no ground-truth poses");
+  const data::Trajectory gt = dataset->groundTruth();
+  const eval::AteResult ate =
+      eval::computeAte(gt, est, {alignment, a.max_dt_s}, a.dataset + " (ground truth)", trajectory_path.string());
+
+  std::vector<Eigen::Vector3f> points;
+  points.reserve(model.size());
+  for (const auto& p : model) points.push_back(p.position_w);
+  points = eval::transformPoints(points, ate.transform);
+  // Models of other densities compared by the surface they cover, not by how many points each puts there.
+  if (a.model_voxel_m > 0) points = eval::voxelDownsample(points, a.model_voxel_m);
+  const double read_s = secondsSince(start);
+
+  // The reference over the run's time span only (a run of the first N frames is not incomplete for the rest).
+  const auto reference_start = std::chrono::steady_clock::now();
+  eval::SurfaceReferenceSettings rs;
+  rs.frame_stride = a.stride;
+  rs.voxel_m = a.voxel_m;
+  rs.max_depth_m = a.max_depth_m;
+  rs.from_s = est.front().timestamp_s - a.max_dt_s;
+  rs.to_s = est.back().timestamp_s + a.max_dt_s;
+  const eval::SurfaceReference reference = eval::buildSurfaceReference(*dataset, rs, a.dataset);
+  const double reference_s = secondsSince(reference_start);
+
+  eval::SurfaceMetricsOptions mo;
+  mo.search_cap_m = a.cap_m;
+  const eval::SurfaceMetrics m =
+      eval::compareToSurface(points, reference.points_w, mo, model_path.string(), "reference surface");
+
+  std::printf("model %s: %zu points, into the ground-truth frame by the %s alignment of %s (%zu poses matched): "
+              "scale %.4f, ATE rmse %.4f m\n",
+              model_path.string().c_str(), points.size(), eval::toString(alignment).c_str(),
+              trajectory_path.string().c_str(), ate.num_matched, ate.transform.scale, ate.error_m.rmse);
+  std::printf("reference: %zu points (%.0f mm voxels) from the depth of %zu frames (every %d, depth %.1f-%.1f m",
+              reference.points_w.size(), 1000 * rs.voxel_m, reference.frames_used, rs.frame_stride, rs.min_depth_m,
+              rs.max_depth_m);
+  if (reference.frames_without_pose > 0) std::printf("; %zu without a pose left out", reference.frames_without_pose);
+  std::printf(")\n%s", eval::formatSurfaceTable(m).c_str());
+  const double total_s = secondsSince(start);
+  std::printf("time: %.2f s (inputs and alignment %.2f s, reference %.2f s, nearest neighbours %.2f s)\n", total_s,
+              read_s, reference_s, m.seconds);
+  std::fflush(stdout);
+
+  nlohmann::json alignment_json = ate.transform.toJson();
+  alignment_json["alignment"] = eval::toString(alignment);
+  alignment_json["num_matched"] = ate.num_matched;
+  alignment_json["ate_rmse_m"] = ate.error_m.rmse;
+  nlohmann::json reference_json = reference.toJson();
+  reference_json["seconds"] = reference_s;
+  nlohmann::json j = {{"metric", "surface"},
+                      {"dataset", a.dataset},
+                      {"model_file", model_path.string()},
+                      {"model_voxel_m", a.model_voxel_m},
+                      {"trajectory", trajectory_path.string()},
+                      {"alignment", alignment_json},
+                      {"reference", reference_json},
+                      {"model", m.toJson()},
+                      {"seconds", total_s}};
+  writeJson(a.json, j);
+}
+
 }  // namespace
 
 void registerEval(CLI::App& root) {
@@ -272,6 +368,41 @@ void registerEval(CLI::App& root) {
   depth->add_flag("--per-frame", depth_args->per_frame, "in folder mode, print a row per frame too");
   depth->add_option("--json", depth_args->json, "write per-frame and summary results as JSON");
   depth->callback([depth_args] { runDepth(*depth_args); });
+
+  auto surface_args = std::make_shared<SurfaceArgs>();
+  CLI::App* surface = eval->add_subcommand(
+      "surface", "A run's global model against the surface of the dataset's depth images and ground-truth poses");
+  surface->add_option("--dataset", surface_args->dataset, "dataset folder (with depth and ground truth)")->required();
+  surface->add_option("--run", surface_args->run, "run folder (what `cnnslam run --out` wrote)")->required();
+  surface->add_option("--model", surface_args->model, "model PLY to evaluate (default: RUN/map.ply)");
+  surface->add_option("--trajectory", surface_args->trajectory,
+                      "the run's trajectory, TUM format, for the alignment (default: RUN/trajectory.txt)");
+  surface->add_option("--calib", surface_args->calib, "camera YAML (overrides the dataset's, as for `run`)");
+  surface->add_option("--align", surface_args->align, "the trajectory's alignment to the ground truth: none, se3, sim3")
+      ->check(CLI::IsMember({"none", "se3", "sim3"}))
+      ->capture_default_str();
+  surface->add_option("--stride", surface_args->stride, "reference from every stride-th frame's depth")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  surface->add_option("--voxel", surface_args->voxel_m, "reference voxel size, metres")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  surface->add_option("--model-voxel", surface_args->model_voxel_m,
+                      "compare the model voxel-downsampled to this size (metres, in the ground-truth frame; 0: every "
+                      "point), so that models of other densities compare by the surface they cover")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  surface->add_option("--max-depth", surface_args->max_depth_m, "largest dataset depth taken, metres")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  surface->add_option("--cap", surface_args->cap_m,
+                      "nearest-reference distances searched up to this (metres, >= 1); further counts as '>= cap'")
+      ->check(CLI::Range(1.0, 1000.0))
+      ->capture_default_str();
+  surface->add_option("--max-dt", surface_args->max_dt_s, "association window of the alignment, seconds")
+      ->capture_default_str();
+  surface->add_option("--json", surface_args->json, "write the results as JSON");
+  surface->callback([surface_args] { runSurface(*surface_args); });
 }
 
 }  // namespace cnnslam::app

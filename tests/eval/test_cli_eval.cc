@@ -7,8 +7,11 @@
 #include <opencv2/core.hpp>
 #include <sstream>
 
+#include "cnnslam/eval/surface_metrics.h"
+#include "cnnslam/io/frame_source.h"
 #include "cnnslam/io/image_io.h"
 #include "cnnslam/io/trajectory_tum.h"
+#include "cnnslam/map/model_ply.h"
 #include "eval_test_util.h"
 #include "test_support.h"
 
@@ -197,6 +200,68 @@ TEST(CliSynthEval, GroundTruthAgainstItselfAndAKnownSimilarity) {
   EXPECT_NEAR(j["sim3"]["transform"]["scale"].get<double>(), 0.5, 1e-6);
   EXPECT_GT(j["se3"]["error_m"]["rmse"].get<double>(), 0.01);
   EXPECT_GT(j["none"]["error_m"]["rmse"].get<double>(), 0.5);
+}
+
+// `eval surface` on a "run" whose model is the dataset's own surface (every 3rd frame's depth), both model and
+// trajectory moved into another frame by scale 2, a rotation and an offset: the Sim(3) alignment must bring the
+// model back onto the reference (every 5th frame's depth).
+TEST(CliSurfaceEval, TrueSurfaceInAnotherFrameIsAccurateAndComplete) {
+  TempDir dir("cnnslam_surface_eval");
+  const auto seq = dir / "seq", run = dir / "run";
+  auto r = test::runCli("synth --quiet --frames 30 --width 160 --height 120 --seed 4 --out " + q(seq));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::filesystem::create_directory(run);
+  const auto dataset = io::openDataset(seq);
+  SurfaceReferenceSettings s;
+  s.frame_stride = 3;
+  const SurfaceReference truth = buildSurfaceReference(*dataset, s);
+  const Eigen::Quaterniond rot(Eigen::AngleAxisd(0.3, Eigen::Vector3d(0.2, 1, 0.1).normalized()));
+  const Eigen::Vector3d offset(1.0, -0.5, 0.2);
+  std::vector<map::ModelPoint> model(truth.points_w.size());
+  for (std::size_t i = 0; i < model.size(); ++i)
+    model[i].position_w = (2.0 * (rot * truth.points_w[i].cast<double>()) + offset).cast<float>();
+  map::writeModelPly(run / "map.ply", model, map::PlyColour::Image);
+  io::writeTrajectoryTum(run / "trajectory.txt", testing::transformed(dataset->groundTruth(), rot, offset, 2.0));
+
+  const auto json = dir / "surface.json";
+  r = test::runCli("eval surface --dataset " + q(seq) + " --run " + q(run) + " --json " + q(json));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("completeness"), std::string::npos) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(readText(json));
+  EXPECT_NEAR(j["alignment"]["scale"].get<double>(), 0.5, 1e-6);
+  EXPECT_EQ(j["model"]["points"], model.size());
+  EXPECT_EQ(j["reference"]["frames_used"], 6);  // frames 0, 5, ..., 25
+  // Frames 3, 9, ... see a little the reference's frames do not (and the depth is noisy): not all within 2 cm.
+  EXPECT_GT(j["model"]["within"][0]["share"].get<double>(), 0.95) << r.output;
+  EXPECT_GT(j["model"]["within"][1]["share"].get<double>(), 0.99) << r.output;
+  EXPECT_LT(j["model"]["median_m"].get<double>(), 0.01);
+  EXPECT_GT(j["model"]["completeness_share"].get<double>(), 0.99);
+
+  // Without the alignment the model stays where it was moved: far from the reference.
+  r = test::runCli("eval surface --align none --dataset " + q(seq) + " --run " + q(run) + " --json " + q(json));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_LT(nlohmann::json::parse(readText(json))["model"]["within"][2]["share"].get<double>(), 0.1);
+}
+
+TEST(CliSurfaceEval, MissingModelOrTrajectoryIsAnErrorNamingIt) {
+  TempDir dir("cnnslam_surface_eval_bad");
+  const auto seq = dir / "seq", run = dir / "run";
+  ASSERT_EQ(test::runCli("synth --quiet --frames 10 --width 64 --height 48 --out " + q(seq)).exit_code, 0);
+  std::filesystem::create_directory(run);
+  auto r = test::runCli("eval surface --dataset " + q(seq) + " --run " + q(run));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("map.ply: model file does not exist"), std::string::npos) << r.output;
+
+  map::writeModelPly(run / "map.ply", {}, map::PlyColour::Image);  // an empty model
+  r = test::runCli("eval surface --dataset " + q(seq) + " --run " + q(run));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("map.ply: the model has no points"), std::string::npos) << r.output;
+
+  std::vector<map::ModelPoint> one(1);
+  map::writeModelPly(run / "map.ply", one, map::PlyColour::Image);
+  r = test::runCli("eval surface --dataset " + q(seq) + " --run " + q(run));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("trajectory.txt"), std::string::npos) << r.output;
 }
 }  // namespace
 }  // namespace cnnslam::eval
