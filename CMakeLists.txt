@@ -68,6 +68,7 @@ find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(TBB REQUIRED)
 find_package(Ceres 2 REQUIRED)
+find_package(Open3D REQUIRED)  # the global model's mesh (TSDF integration, marching cubes)
 find_package(JPEG REQUIRED)  # a JPEG whose data ends early is refused (OpenCV pads it silently)
 find_package(Threads REQUIRED)
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # SHA-256 of the networks' weights

@@ -36,7 +36,7 @@ namespace {
 bool fine(const std::string& ended) { return ended == "completed" || ended.rfind("interrupted", 0) == 0; }
 // What a run writes into its folder (--overwrite removes these and nothing else).
 constexpr const char* kRunOutputs[] = {"trajectory.txt", "trajectory_odometry.txt", "keyframes.txt", "keyframes",
-                                       "map.ply", "map_semantic.ply", "run.json", "eval.json", "trajectory.svg"};
+                                       "map.ply", "map_mesh.ply", "map_semantic.ply", "run.json", "eval.json", "trajectory.svg"};
 }  // namespace
 
 RunOutcome runPipeline(const RunArgs& args) {
@@ -214,12 +214,11 @@ RunOutcome runPipeline(const RunArgs& args) {
   nlohmann::json run = slam.report();
   try {
     if (run.contains("global_model")) {
-      slam.model().write(out);
-      written.push_back("map.ply");
-      if (run["global_model"].contains("semantic")) written.push_back("map_semantic.ply");
+      for (const std::string& file : slam.model().write(out)) written.push_back(file);
       const nlohmann::json& m = run["global_model"];
       std::printf("  global model: %zu points from %d key-frames (%zu seen by several)", m["points"].get<size_t>(),
                   m["keyframes"].get<int>(), m["multi_view_points"].get<size_t>());
+      if (m.contains("mesh")) std::printf("; mesh: %zu triangles", m["mesh"]["triangles"].get<size_t>());
       if (m.contains("semantic"))
         std::printf("; %.1f%% of multi-view points keep one label across key-frames",
                     100 * m["semantic"]["consistent_label_share"].get<double>());

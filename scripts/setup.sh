@@ -10,6 +10,8 @@ PACKAGES=(
   build-essential cmake ninja-build pkg-config git
   libeigen3-dev libopencv-dev libyaml-cpp-dev nlohmann-json3-dev libspdlog-dev libcli11-dev libtbb-dev
   libceres-dev
+  # the global model's mesh (map_mesh.ply: TSDF integration and marching cubes)
+  libopen3d-dev
   # a JPEG whose image data ends early is refused (libjpeg's warnings; OpenCV pads it silently)
   libjpeg-dev
   # SHA-256 of the networks' weights (cnnslam models)

@@ -11,6 +11,8 @@ cd "$(dirname "$0")/.."
 build=${1:-build-tsan}
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCNNSLAM_TSAN=ON -DCNNSLAM_BUILD_BENCH=OFF > /dev/null
 cmake --build "$build" -j"$(nproc)" --target test_publish test_system test_cnn cnnslam_cli | tail -1
+# Open3D (the mesh, at the end of a run) parallelises with OpenMP, whose runtime TSan does not see into.
+export OMP_NUM_THREADS=1
 export TSAN_OPTIONS="halt_on_error=1 exitcode=66 suppressions=$PWD/.ci/tsan.supp"
 "$build/tests/publish/test_publish"
 "$build/tests/cnn/test_cnn" --gtest_filter='AsyncPredictor.*'

@@ -59,12 +59,12 @@ TEST(GlobalModel, FusedPointsLieOnTheSurfaces) {
     const float d = r.frames[0].depth_m.at<float>(static_cast<int>(std::lround(uv.y())), static_cast<int>(std::lround(uv.x())));
     if (!(d > 0) || p.z() > d * 1.05) continue;  // hidden from frame 0
     ++checked;
-    if (std::abs(p.z() - d) < 2.0 * stats.voxel_size + 0.01 * d) ++on_surface;
+    if (std::abs(p.z() - d) < 2.0 * stats.element_size + 0.01 * d) ++on_surface;
     if (m.normal_w.norm() > 0.5) ++with_normal;
   }
   ASSERT_GT(checked, 1000);
   EXPECT_GT(on_surface, 0.95 * checked) << on_surface << " of " << checked;
-  EXPECT_GT(with_normal, 0.8 * checked);
+  EXPECT_EQ(with_normal, checked) << "every point has a normal";
 }
 
 TEST(GlobalModel, UncertainPixelsAreLeftOut) {

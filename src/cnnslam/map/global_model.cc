@@ -5,7 +5,6 @@
 #include <cmath>
 #include <cstring>
 #include <type_traits>
-#include <unordered_map>
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -71,6 +70,8 @@ class GlobalModel::SpillFile {
 };
 
 GlobalModel::GlobalModel(GlobalModelSettings settings) : settings_(std::move(settings)) {
+  if (settings_.fusion != "voxels" && settings_.fusion != "surfels")
+    throw Error("model.fusion: '" + settings_.fusion + "' is neither 'voxels' nor 'surfels'");
   if (!settings_.spill_dir.empty()) spill_ = std::make_unique<SpillFile>(settings_.spill_dir);
 }
 GlobalModel::~GlobalModel() = default;
@@ -110,12 +111,18 @@ void GlobalModel::setKeyframe(int id, const geometry::SE3& T_w_kf, const cv::Mat
     for (const auto& p : class_probabilities) CV_Assert(p.type() == CV_32FC1 && p.size() == depth.size());
   }
   Contribution c;
-  c.S_w_kf = geometry::Sim3::fromSE3(T_w_kf);
-  c.uv_from_ray = Eigen::Vector4f(static_cast<float>(camera.fx() / camera.width()), static_cast<float>(camera.fy() / camera.height()),
-                                   static_cast<float>((camera.cx() + 0.5) / camera.width()),
-                                   static_cast<float>((camera.cy() + 0.5) / camera.height()));
   const int stride = std::max(1, settings_.stride);
+  c.geometry.S_w_kf = geometry::Sim3::fromSE3(T_w_kf);
+  c.geometry.uv_from_ray =
+      Eigen::Vector4f(static_cast<float>(camera.fx() / camera.width()), static_cast<float>(camera.fy() / camera.height()),
+                      static_cast<float>((camera.cx() + 0.5) / camera.width()),
+                      static_cast<float>((camera.cy() + 0.5) / camera.height()));
+  c.geometry.grid_width = (depth.cols + stride - 1) / stride;
+  c.geometry.grid_height = (depth.rows + stride - 1) / stride;
+  c.geometry.spacing_per_depth = static_cast<float>(stride / camera.fx());
   const float max_rel2 = static_cast<float>(settings_.max_relative_sigma * settings_.max_relative_sigma);
+  // Without a variance map: a depth as good as the model takes (its weight is 1).
+  const float default_rel = static_cast<float>(settings_.max_relative_sigma / 3.0);
   auto point = [&](int x, int y, Eigen::Vector3f& p) {
     if (x < 0 || y < 0 || x >= depth.cols || y >= depth.rows) return false;
     const float d = depth.at<float>(y, x);
@@ -123,30 +130,44 @@ void GlobalModel::setKeyframe(int id, const geometry::SE3& T_w_kf, const cv::Mat
     p = camera.unproject({x, y}, d).cast<float>();
     return true;
   };
+  // A neighbour `step` pixels away on the same surface: none across a depth edge (a jump of more than 5%
+  // of the depth a pixel).
+  auto neighbour = [&](int x, int y, float d, int step, Eigen::Vector3f& q) {
+    return point(x, y, q) && std::abs(q.z() - d) < 0.05f * d * static_cast<float>(std::abs(step));
+  };
   std::vector<float> depths;
   for (int y = 0; y < depth.rows; y += stride) {
     for (int x = 0; x < depth.cols; x += stride) {
       Eigen::Vector3f p;
       if (!point(x, y, p)) continue;
       const float d = p.z();
-      const float rel2 = var.empty() ? 0.0f : var.at<float>(y, x) / (d * d);
-      if (!(rel2 <= max_rel2)) continue;
+      const float rel2 = var.empty() ? default_rel * default_rel : var.at<float>(y, x) / (d * d);
+      if (!(rel2 <= max_rel2) || !(rel2 > 0)) continue;
+      // The normal from the neighbours two samples away on each side (central differences, one-sided at an
+      // edge; the wider baseline halves the depth noise's effect on it); a pixel with no neighbour on the
+      // surface in x or in y has none and is left out (the flying pixels at depth edges).
+      const int h = 2 * stride;
+      Eigen::Vector3f a, b, du, dv;
+      const bool left = neighbour(x - h, y, d, h, a), right = neighbour(x + h, y, d, h, b);
+      if (left && right) du = b - a;
+      else if (right) du = b - p;
+      else if (left) du = p - a;
+      else continue;
+      const bool up = neighbour(x, y - h, d, h, a), down = neighbour(x, y + h, d, h, b);
+      if (up && down) dv = b - a;
+      else if (down) dv = b - p;
+      else if (up) dv = p - a;
+      else continue;
+      Eigen::Vector3f n = du.cross(dv);
+      if (!(n.squaredNorm() > 0) || !n.allFinite()) continue;
+      n.normalize();
+      if (n.dot(p) > 0) n = -n;  // towards the camera
       Sample s;
       s.p_kf = p;
-      // The normal from the neighbours; none across depth edges (a jump of more than 5%).
-      Eigen::Vector3f px, py;
-      s.n_kf.setZero();
-      if (point(x + 1, y, px) && point(x, y + 1, py) && std::abs(px.z() - d) < 0.05f * d &&
-          std::abs(py.z() - d) < 0.05f * d) {
-        Eigen::Vector3f n = (px - p).cross(py - p);
-        if (n.norm() > 0) {
-          n.normalize();
-          if (n.dot(p) > 0) n = -n;  // towards the camera
-          s.n_kf = n;
-        }
-      }
+      s.n_kf = n;
       s.colour = bgr.at<cv::Vec3b>(y, x);
-      s.weight = rel2 > 0 ? std::min(1.0f, max_rel2 / rel2) : 1.0f;
+      s.weight = std::min(1.0f, max_rel2 / rel2);
+      s.relative_sigma = std::sqrt(rel2);
       c.samples.push_back(s);
       depths.push_back(d);
       for (int k = 0; k < classes; ++k) c.probabilities.push_back(class_probabilities[k].at<float>(y, x));
@@ -155,8 +176,7 @@ void GlobalModel::setKeyframe(int id, const geometry::SE3& T_w_kf, const cv::Mat
   if (!depths.empty()) {
     auto mid = depths.begin() + static_cast<long>(depths.size() / 2);
     std::nth_element(depths.begin(), mid, depths.end());
-    c.median_depth = *mid;
-    c.footprint = static_cast<float>(*mid * stride / camera.fx());
+    c.footprint = *mid * c.geometry.spacing_per_depth;
   }
   if (spill_) {
     // A file that cannot take it (a full disk) leaves the key-frame in memory: the model stays whole.
@@ -181,7 +201,7 @@ bool GlobalModel::scaleKeyframeDepth(int id, const std::function<float(float, fl
   Contribution& c = it->second;
   std::vector<Sample> spilled;
   if (c.offset >= 0) loadSamples(c, spilled);
-  const Eigen::Vector4f& k = c.uv_from_ray;
+  const Eigen::Vector4f& k = c.geometry.uv_from_ray;
   for (Sample& s : c.offset >= 0 ? spilled : c.samples) {
     if (!(s.p_kf.z() > 0)) continue;
     s.p_kf *= factor(k[0] * s.p_kf.x() / s.p_kf.z() + k[2], k[1] * s.p_kf.y() / s.p_kf.z() + k[3]);
@@ -204,14 +224,39 @@ bool GlobalModel::scaleKeyframeDepth(int id, const std::function<float(float, fl
 bool GlobalModel::setKeyframePose(int id, const geometry::Sim3& S_w_kf) {
   auto it = keyframes_.find(id);
   if (it == keyframes_.end()) return false;
-  it->second.S_w_kf = S_w_kf;
+  it->second.geometry.S_w_kf = S_w_kf;
   return true;
+}
+
+void GlobalModel::forEachKeyframe(
+    const std::function<void(int, const KeyframeGeometry&, std::span<const KeyframeSample>)>& f) const {
+  std::vector<Sample> spilled;
+  for (const auto& [id, c] : keyframes_) {
+    if (c.offset >= 0) loadSamples(c, spilled);
+    f(id, c.geometry, c.offset >= 0 ? spilled : c.samples);
+  }
+}
+
+std::vector<ModelPoint> GlobalModel::fuse(ModelStats* stats) const {
+  std::vector<ModelPoint> out = settings_.fusion == "surfels" ? fuseSurfels(stats) : fuseVoxels(stats);
+  if (stats) stats->sample_spacing = medianSampleSpacing();
+  return out;
+}
+
+double GlobalModel::medianSampleSpacing() const {
+  std::vector<double> spacings;
+  for (const auto& [id, c] : keyframes_)
+    if (c.footprint > 0) spacings.push_back(c.footprint * c.geometry.S_w_kf.scale());
+  if (spacings.empty()) return 0;
+  std::nth_element(spacings.begin(), spacings.begin() + static_cast<long>(spacings.size() / 2), spacings.end());
+  return spacings[spacings.size() / 2];
 }
 
 namespace {
 struct Accumulator {
   Eigen::Vector3d position = Eigen::Vector3d::Zero(), normal = Eigen::Vector3d::Zero(), colour = Eigen::Vector3d::Zero();
-  double weight = 0, normal_weight = 0;
+  Eigen::Vector3d best_normal = Eigen::Vector3d::UnitZ();
+  double weight = 0, normal_weight = 0, best_normal_weight = 0;
   int observations = 0;
   int last_keyframe = -1;
   int first_label = -1;
@@ -229,10 +274,10 @@ struct KeyEq {
 };
 }  // namespace
 
-std::vector<ModelPoint> GlobalModel::fuse(ModelStats* stats) const {
+std::vector<ModelPoint> GlobalModel::fuseVoxels(ModelStats* stats) const {
   std::vector<float> medians;
   for (const auto& [id, c] : keyframes_)
-    if (c.footprint > 0) medians.push_back(c.footprint * static_cast<float>(c.S_w_kf.scale()));
+    if (c.footprint > 0) medians.push_back(c.footprint * static_cast<float>(c.geometry.S_w_kf.scale()));
   std::vector<ModelPoint> out;
   if (stats) *stats = ModelStats{};
   if (medians.empty()) return out;
@@ -243,9 +288,9 @@ std::vector<ModelPoint> GlobalModel::fuse(ModelStats* stats) const {
   std::vector<Sample> spilled;
   std::vector<float> spilled_probabilities;
   for (const auto& [id, c] : keyframes_) {
-    const Eigen::Matrix3f R = c.S_w_kf.rotationMatrix().cast<float>();
-    const float scale = static_cast<float>(c.S_w_kf.scale());
-    const Eigen::Vector3f t = c.S_w_kf.translation().cast<float>();
+    const Eigen::Matrix3f R = c.geometry.S_w_kf.rotationMatrix().cast<float>();
+    const float scale = static_cast<float>(c.geometry.S_w_kf.scale());
+    const Eigen::Vector3f t = c.geometry.S_w_kf.translation().cast<float>();
     if (c.offset >= 0) {
       loadSamples(c, spilled);
       loadProbabilities(c, spilled_probabilities);
@@ -263,6 +308,10 @@ std::vector<ModelPoint> GlobalModel::fuse(ModelStats* stats) const {
       if (s.n_kf.squaredNorm() > 0) {
         a.normal += s.weight * (R * s.n_kf).cast<double>();
         a.normal_weight += s.weight;
+        if (s.weight > a.best_normal_weight) {
+          a.best_normal_weight = s.weight;
+          a.best_normal = (R * s.n_kf).cast<double>();
+        }
       }
       a.colour += s.weight * Eigen::Vector3d(s.colour[0], s.colour[1], s.colour[2]);
       a.weight += s.weight;
@@ -286,10 +335,11 @@ std::vector<ModelPoint> GlobalModel::fuse(ModelStats* stats) const {
     if (!(a.weight > 0)) continue;
     ModelPoint m;
     m.position_w = (a.position / a.weight).cast<float>();
-    // Normals that disagree (an edge, a thin object seen from both sides) average to a short vector: none.
+    // Normals that disagree (an edge, a thin object seen from both sides) average to a short vector: then
+    // the most certain sample's.
     if (a.normal_weight > 0) {
       const Eigen::Vector3d n = a.normal / a.normal_weight;
-      if (n.norm() > 0.3) m.normal_w = n.normalized().cast<float>();
+      m.normal_w = (n.norm() > 0.3 ? n : a.best_normal).normalized().cast<float>();
     }
     const Eigen::Vector3d col = a.colour / a.weight;
     m.colour_bgr = cv::Vec3b(cv::saturate_cast<uchar>(col.x()), cv::saturate_cast<uchar>(col.y()),
@@ -319,7 +369,43 @@ std::vector<ModelPoint> GlobalModel::fuse(ModelStats* stats) const {
   if (stats) {
     stats->keyframes = static_cast<int>(keyframes_.size());
     stats->points = out.size();
-    stats->voxel_size = voxel;
+    stats->element_size = voxel;
+  }
+  return out;
+}
+
+std::vector<ModelPoint> GlobalModel::fuseSurfels(ModelStats* stats) const {
+  SurfelFusion fusion(settings_.surfels, num_classes_);
+  std::vector<Sample> spilled;
+  std::vector<float> spilled_probabilities;
+  for (const auto& [id, c] : keyframes_) {
+    if (c.offset >= 0) {
+      loadSamples(c, spilled);
+      loadProbabilities(c, spilled_probabilities);
+    }
+    fusion.addKeyframe(id, c.geometry, c.offset >= 0 ? spilled : c.samples,
+                       c.offset >= 0 ? spilled_probabilities : c.probabilities);
+  }
+  SurfelStats fusion_stats;
+  std::vector<ModelPoint> out = fusion.finish(&fusion_stats);
+  if (stats) {
+    *stats = ModelStats{};
+    stats->keyframes = static_cast<int>(keyframes_.size());
+    stats->points = out.size();
+    stats->fusion = fusion_stats;
+    std::vector<float> diameters;
+    diameters.reserve(out.size());
+    for (const ModelPoint& m : out) {
+      diameters.push_back(2.0f * m.radius);
+      if (m.observations >= 2) {
+        ++stats->multi_view_points;
+        if (m.label >= 0 && m.label_consistent) ++stats->consistent_labels;
+      }
+    }
+    if (!diameters.empty()) {
+      std::nth_element(diameters.begin(), diameters.begin() + static_cast<long>(diameters.size() / 2), diameters.end());
+      stats->element_size = diameters[diameters.size() / 2];
+    }
   }
   return out;
 }

@@ -20,8 +20,8 @@ enum class PlyColour {
 void writeModelPly(const std::filesystem::path& path, const std::vector<ModelPoint>& points, PlyColour colour,
                    const std::vector<cv::Vec3b>& palette_bgr = {});
 
-// Reads what writeModelPly writes (for tests and the viewer). Throws cnnslam::Error naming the file on any
-// other layout or a truncated file.
+// Reads what writeModelPly writes (for tests and the viewer), and the vertices of what writeMeshPly writes.
+// Throws cnnslam::Error naming the file on any other layout or a truncated file.
 std::vector<ModelPoint> readModelPly(const std::filesystem::path& path);
 
 }  // namespace cnnslam::map

@@ -17,10 +17,10 @@ namespace fs = std::filesystem;
 namespace {
 // The key-frames' samples go to a file in the temporary folder ($TMPDIR), so that the model does not hold a
 // long run's memory; in memory where none can be made there.
-map::GlobalModel spilledModel() {
-  map::GlobalModelSettings settings;
+map::GlobalModel spilledModel(map::GlobalModelSettings settings) {
+  map::GlobalModel{settings};  // bad settings are the user's error, before the spill's fallback
   std::error_code ec;
-  settings.spill_dir = fs::temp_directory_path(ec);
+  if (settings.spill_dir.empty()) settings.spill_dir = fs::temp_directory_path(ec);
   if (!ec) {
     try {
       return map::GlobalModel(settings);
@@ -33,8 +33,12 @@ map::GlobalModel spilledModel() {
 }
 }  // namespace
 
-ModelBuilder::ModelBuilder(camera::PinholeCamera processing_camera, cnn::Segmenter* segmenter)
-    : camera_(std::move(processing_camera)), segmenter_(segmenter), model_(spilledModel()) {}
+ModelBuilder::ModelBuilder(camera::PinholeCamera processing_camera, cnn::Segmenter* segmenter,
+                           map::GlobalModelSettings settings, std::optional<map::MeshSettings> mesh)
+    : camera_(std::move(processing_camera)),
+      segmenter_(segmenter),
+      model_(spilledModel(std::move(settings))),
+      mesh_settings_(mesh) {}
 
 void ModelBuilder::onKeyframe(const publish::KeyframeReport& r) {
   if (!r.final || r.depth_m.empty() || r.image_bgr.empty()) return;
@@ -91,14 +95,39 @@ void ModelBuilder::applyDepthCorrections(const std::map<int, depth::ChosenCorrec
 
 nlohmann::json ModelBuilder::fuse() {
   map::ModelStats stats;
+  const auto t0 = std::chrono::steady_clock::now();
   points_ = model_.fuse(&stats);
+  const auto t1 = std::chrono::steady_clock::now();
+  if (mesh_settings_) mesh_ = map::buildMesh(model_, points_, stats.sample_spacing, *mesh_settings_);
+  const double fuse_s = std::chrono::duration<double>(t1 - t0).count();
+  const double mesh_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
   const bool semantic = segmenter_ && model_.numClasses() > 0;
+  nlohmann::json fusion = {{"method", model_.settings().fusion},
+                           {"seconds", fuse_s},
+                           {"ms_per_keyframe", stats.keyframes ? 1e3 * fuse_s / stats.keyframes : 0.0}};
+  if (model_.settings().fusion == "surfels")
+    fusion.update({{"fused_samples", stats.fusion.fused_samples},
+                   {"new_surfels", stats.fusion.new_surfels},
+                   {"removed_seen_through", stats.fusion.removed_seen_through},
+                   {"removed_isolated", stats.fusion.removed_isolated},
+                   {"removed_unobserved", stats.fusion.removed_unobserved},
+                   {"empty_keyframes", stats.fusion.empty_keyframes},
+                   {"registration_spread", stats.fusion.registration_spread}});
   nlohmann::json j = {{"points", stats.points},
                       {"keyframes", stats.keyframes},
                       {"multi_view_points", stats.multi_view_points},
-                      {"element_size", stats.voxel_size},
-                      {"files", semantic ? std::vector<std::string>{"map.ply", "map_semantic.ply"}
-                                         : std::vector<std::string>{"map.ply"}}};
+                      {"element_size", stats.element_size},
+                      {"sample_spacing", stats.sample_spacing},
+                      {"fusion", fusion}};
+  if (mesh_settings_)
+    j["mesh"] = {{"vertices", mesh_.vertices.size()},
+                 {"triangles", mesh_.triangles.size()},
+                 {"voxel_size", mesh_.voxel_size},
+                 {"seconds", mesh_s}};
+  std::vector<std::string> files = {"map.ply"};
+  if (mesh_settings_) files.push_back("map_mesh.ply");
+  if (semantic) files.push_back("map_semantic.ply");
+  j["files"] = files;
   if (semantic) {
     const double share =
         stats.multi_view_points ? static_cast<double>(stats.consistent_labels) / stats.multi_view_points : 0.0;
@@ -118,9 +147,16 @@ nlohmann::json ModelBuilder::fuse() {
 
 std::vector<std::string> ModelBuilder::write(const fs::path& dir) const {
   map::writeModelPly(dir / "map.ply", points_, map::PlyColour::Image);
-  if (!(segmenter_ && model_.numClasses() > 0)) return {"map.ply"};
-  map::writeModelPly(dir / "map_semantic.ply", points_, map::PlyColour::Class, segmenter_->paletteBgr());
-  return {"map.ply", "map_semantic.ply"};
+  std::vector<std::string> files = {"map.ply"};
+  if (mesh_settings_) {
+    map::writeMeshPly(dir / "map_mesh.ply", mesh_, map::PlyColour::Image);
+    files.push_back("map_mesh.ply");
+  }
+  if (segmenter_ && model_.numClasses() > 0) {
+    map::writeModelPly(dir / "map_semantic.ply", points_, map::PlyColour::Class, segmenter_->paletteBgr());
+    files.push_back("map_semantic.ply");
+  }
+  return files;
 }
 
 nlohmann::json ModelBuilder::evaluate(const std::map<int, cv::Mat>& gt_depth_by_frame, double map_to_metric) const {

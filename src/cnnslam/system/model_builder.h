@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "cnnslam/camera/pinhole_camera.h"
@@ -13,14 +14,17 @@
 #include "cnnslam/depth/depth_correction.h"
 #include "cnnslam/geometry/sim3.h"
 #include "cnnslam/map/global_model.h"
+#include "cnnslam/map/model_mesh.h"
 #include "cnnslam/publish/output_sink.h"
 
 namespace cnnslam::system {
 
 class ModelBuilder : public publish::OutputSink {
  public:
-  // `segmenter` may be null (no semantics).
-  ModelBuilder(camera::PinholeCamera processing_camera, cnn::Segmenter* segmenter);
+  // `segmenter` may be null (no semantics); `mesh`: none, no map_mesh.ply. The model's samples are spilled
+  // to the temporary folder unless settings.spill_dir says where. Throws cnnslam::Error for bad settings.
+  ModelBuilder(camera::PinholeCamera processing_camera, cnn::Segmenter* segmenter,
+               map::GlobalModelSettings settings = {}, std::optional<map::MeshSettings> mesh = map::MeshSettings{});
   void onKeyframe(const publish::KeyframeReport& report) override;
   // Re-places key-frames after the pose graph (before write()); unknown ids are ignored.
   void setKeyframePoses(const std::map<int, geometry::Sim3>& S_w_kf);
@@ -28,10 +32,12 @@ class ModelBuilder : public publish::OutputSink {
   // re-scaled along their rays to the corrected refined or network depth, as each correction says.
   void applyDepthCorrections(const std::map<int, depth::ChosenCorrection>& corrections);
 
-  // Fuses the model (after the poses and corrections). Returns its summary for run.json.
+  // Fuses the model (after the poses and corrections) and meshes it. Returns its summary for run.json.
   nlohmann::json fuse();
   const std::vector<map::ModelPoint>& points() const { return points_; }
-  // Writes DIR/map.ply (and DIR/map_semantic.ply with semantics), after fuse(); returns the files' names.
+  const map::ModelMesh& mesh() const { return mesh_; }
+  // Writes DIR/map.ply, DIR/map_mesh.ply (and DIR/map_semantic.ply with semantics), after fuse(); returns
+  // the files' names.
   std::vector<std::string> write(const std::filesystem::path& dir) const;
   // Share of model points within 10% of the dataset's depth when projected into each key-frame (nearest
   // point per pixel; `gt_depth_by_frame`: frame index -> depth at the processing camera), the map brought to
@@ -42,11 +48,13 @@ class ModelBuilder : public publish::OutputSink {
   camera::PinholeCamera camera_;
   cnn::Segmenter* segmenter_;
   map::GlobalModel model_;
+  std::optional<map::MeshSettings> mesh_settings_;
   std::map<int, std::pair<int, geometry::SE3>> keyframes_;  // id -> (frame index, pose)
   // id -> (the refined depth the model holds, the network's), for a correction on the network's depth;
   // none without a network.
   std::map<int, std::pair<cv::Mat, cv::Mat>> depths_;
-  std::vector<map::ModelPoint> points_;                     // after write()
+  std::vector<map::ModelPoint> points_;                     // after fuse()
+  map::ModelMesh mesh_;                                     // after fuse()
   double segment_ms_ = 0;
 };
 

@@ -137,7 +137,8 @@ System::System(const camera::PinholeCamera& input_camera, SystemConfig config, S
   keyframe_writer_ = std::make_unique<publish::AsyncSink>(*keyframe_maps_, "key-frame maps");
   sinks_.add(keyframe_writer_.get());
   odometry_ = std::make_unique<Odometry>(input_camera, settings, *depth_source_, sinks_);
-  model_ = std::make_unique<ModelBuilder>(odometry_->processingCamera(), segmenter_.get());
+  model_ = std::make_unique<ModelBuilder>(odometry_->processingCamera(), segmenter_.get(), config_.global_model,
+                                          config_.mesh ? std::optional<map::MeshSettings>(config_.mesh_settings) : std::nullopt);
   model_worker_ = std::make_unique<publish::AsyncSink>(*model_, "global model");
   sinks_.add(model_worker_.get());
   if (c.graph) {

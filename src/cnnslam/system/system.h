@@ -24,6 +24,8 @@
 #include "cnnslam/data/frame.h"
 #include "cnnslam/data/trajectory.h"
 #include "cnnslam/geometry/sim3.h"
+#include "cnnslam/map/global_model.h"
+#include "cnnslam/map/model_mesh.h"
 #include "cnnslam/publish/output_sink.h"
 #include "cnnslam/publish/recorder.h"
 #include "cnnslam/system/cnn_depth_source.h"
@@ -76,6 +78,10 @@ struct SystemConfig {
   OdometrySettings odometry;
   CnnDepthSettings cnn_depth;
   KeyframeGraphSettings graph_tuning;
+  // The global model (its samples' spill folder is chosen by the system) and its mesh (map_mesh.ply).
+  map::GlobalModelSettings global_model;
+  bool mesh = true;
+  map::MeshSettings mesh_settings;
 };
 
 // What the system needs to know of its input beyond the camera.

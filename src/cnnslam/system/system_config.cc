@@ -120,6 +120,22 @@ std::vector<std::pair<std::string, Field>> fields(SystemConfig& c) {
       {"cnn_depth.first_relative_sigma", &c.cnn_depth.first_relative_sigma},
       {"cnn_depth.min_relative_sigma", &c.cnn_depth.min_relative_sigma},
       {"cnn_depth.sigma_p2", &c.cnn_depth.sigma_p2},
+      // The global model (map/global_model.h, map/surfel_fusion.h) and its mesh (map/model_mesh.h).
+      {"global_model.fusion", &c.global_model.fusion},
+      {"global_model.stride", &c.global_model.stride},
+      {"global_model.max_relative_sigma", &c.global_model.max_relative_sigma},
+      {"global_model.voxel_pixels", &c.global_model.voxel_pixels},
+      {"global_model.surfel_association_sigmas", &c.global_model.surfels.association_sigmas},
+      {"global_model.surfel_max_normal_angle_deg", &c.global_model.surfels.max_normal_angle_deg},
+      {"global_model.surfel_free_space", &c.global_model.surfels.free_space},
+      {"global_model.surfel_min_neighbours", &c.global_model.surfels.min_neighbours},
+      {"global_model.surfel_neighbour_radii", &c.global_model.surfels.neighbour_radii},
+      {"global_model.surfel_min_observations", &c.global_model.surfels.min_observations},
+      {"global_model.surfel_registration_gate", &c.global_model.surfels.registration_gate},
+      {"global_model.surfel_registration_min_samples", &c.global_model.surfels.registration_min_samples},
+      {"global_model.mesh", &c.mesh},
+      {"global_model.mesh_voxel_spacings", &c.mesh_settings.voxel_spacings},
+      {"global_model.mesh_truncation_voxels", &c.mesh_settings.truncation_voxels},
   };
 }
 
