@@ -98,6 +98,7 @@ TEST(SurfelFusion, SurfelsWithNoSurfaceAroundThemAreRemoved) {
   map::KeyframeGeometry kf;
   kf.S_w_kf = geometry::Sim3::fromSE3(geometry::SE3());
   kf.uv_from_ray = Eigen::Vector4f(1.0f, 1.0f, 0.5f, 0.5f);  // a 90-degree view
+  kf.grid_intrinsics = Eigen::Vector4f(50.0f, 50.0f, 49.5f, 49.5f);
   kf.grid_width = kf.grid_height = 100;
   kf.spacing_per_depth = spacing_per_depth;
   std::vector<map::KeyframeSample> samples;
@@ -125,14 +126,20 @@ TEST(SurfelFusion, KeyframesWithoutUsableDepthAddNothing) {
   ASSERT_FALSE(before.empty());
   const cv::Mat nan(good.size(), CV_32F, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
   const cv::Mat zero(good.size(), CV_32F, cv::Scalar(0.0f));
-  const cv::Mat far(good.size(), CV_32F, cv::Scalar(1e30f));
   model.setKeyframe(1, at(0.0), nan, cv::Mat(), kGrey, kCamera);
   model.setKeyframe(2, at(0.0), zero, cv::Mat(), kGrey, kCamera);
-  model.setKeyframe(3, at(0.0), far, variance(far, 0.01), kGrey, kCamera);
+  // Absurdly far, with and without a variance (which would itself overflow): no float arithmetic on them.
+  int id = 3;
+  for (float far_m : {1e10f, 1e18f, 1e30f}) {
+    const cv::Mat far(good.size(), CV_32F, cv::Scalar(far_m));
+    model.setKeyframe(id++, at(0.0), far, cv::Mat(), kGrey, kCamera);
+    model.setKeyframe(id++, at(0.0), far, variance(far, 0.01), kGrey, kCamera);
+  }
   map::ModelStats stats;
   const auto after = model.fuse(&stats);
-  EXPECT_EQ(stats.keyframes, 4);
-  EXPECT_EQ(stats.fusion.empty_keyframes, 3u);
+  EXPECT_EQ(stats.keyframes, 9);
+  EXPECT_EQ(stats.fusion.empty_keyframes, 8u);
+  EXPECT_EQ(stats.fusion.registration_spread.size(), 9u);
   ASSERT_EQ(after.size(), before.size());
   for (std::size_t i = 0; i < after.size(); ++i) ASSERT_EQ(after[i].position_w, before[i].position_w);
 
@@ -146,11 +153,17 @@ TEST(SurfelFusion, KeyframesWithoutUsableDepthAddNothing) {
 // coloured by the key-frames and labelled by the nearest surfel, and map_mesh.ply reads back.
 TEST(ModelMesh, ThreeViewsOfAPlaneMeshIntoThePlane) {
   map::GlobalModel model(surfels());
+  // Class 1 on the left of x = 0 (world), class 0 on the right: the vertices take the nearest point's.
   std::vector<cv::Mat> classes = {cv::Mat(kCamera.height(), kCamera.width(), CV_32F, cv::Scalar(0.2f)),
                                   cv::Mat(kCamera.height(), kCamera.width(), CV_32F, cv::Scalar(0.8f))};
   for (int k = 0; k < 3; ++k) {
     const cv::Mat d = planeDepth(2.0, 0.002, 20u + static_cast<unsigned>(k));
-    model.setKeyframe(k, at(0.05 * k), d, variance(d, 0.002), kGrey, kCamera, classes);
+    // The column of world x = 0 in this key-frame (camera at x = 0.05 k, depth 2 m).
+    const int split = static_cast<int>(std::lround(kCamera.cx() - kCamera.fx() * 0.05 * k / 2.0));
+    std::vector<cv::Mat> c = {classes[0].clone(), classes[1].clone()};
+    c[0](cv::Rect(split, 0, kCamera.width() - split, kCamera.height())).setTo(0.8f);
+    c[1](cv::Rect(split, 0, kCamera.width() - split, kCamera.height())).setTo(0.2f);
+    model.setKeyframe(k, at(0.05 * k), d, variance(d, 0.002), kGrey, kCamera, c);
   }
   map::ModelStats stats;
   const auto points = model.fuse(&stats);
@@ -158,15 +171,18 @@ TEST(ModelMesh, ThreeViewsOfAPlaneMeshIntoThePlane) {
   ASSERT_GT(mesh.triangles.size(), 1000u);
   ASSERT_GT(mesh.vertices.size(), 500u);
   EXPECT_NEAR(mesh.voxel_size, 2.0 * stats.sample_spacing, 1e-9);
-  int on_plane = 0, labelled = 0;
+  int on_plane = 0, labelled = 0, clear = 0;
   for (const auto& v : mesh.vertices) {
     if (std::abs(v.position_w.z() - 2.0f) < 0.5 * mesh.voxel_size) ++on_plane;
-    if (v.label == 1) ++labelled;
+    if (std::abs(v.position_w.x()) < 0.05f) continue;  // near the class boundary
+    ++clear;
+    if (v.label == (v.position_w.x() < 0 ? 1 : 0)) ++labelled;
     EXPECT_NEAR(v.colour_bgr[0], 90, 2);
     EXPECT_NEAR(v.colour_bgr[2], 150, 2);
   }
   EXPECT_GT(on_plane, 0.95 * static_cast<double>(mesh.vertices.size()));
-  EXPECT_GT(labelled, 0.95 * static_cast<double>(mesh.vertices.size()));
+  ASSERT_GT(clear, 500);
+  EXPECT_GT(labelled, 0.98 * clear);
   for (const auto& t : mesh.triangles)
     for (int i = 0; i < 3; ++i) ASSERT_TRUE(t[i] >= 0 && t[i] < static_cast<int>(mesh.vertices.size()));
 

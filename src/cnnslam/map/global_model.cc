@@ -14,6 +14,10 @@
 #include "cnnslam/util/error.h"
 
 namespace cnnslam::map {
+namespace {
+constexpr float kMaxDepth = 1e6f;
+constexpr float kMinRelative2 = 1e-8f;
+}  // namespace
 
 // An unlinked file of the key-frames' samples: nothing is left behind by any ending, a kill included.
 class GlobalModel::SpillFile {
@@ -117,6 +121,8 @@ void GlobalModel::setKeyframe(int id, const geometry::SE3& T_w_kf, const cv::Mat
       Eigen::Vector4f(static_cast<float>(camera.fx() / camera.width()), static_cast<float>(camera.fy() / camera.height()),
                       static_cast<float>((camera.cx() + 0.5) / camera.width()),
                       static_cast<float>((camera.cy() + 0.5) / camera.height()));
+  c.geometry.grid_intrinsics = Eigen::Vector4f(static_cast<float>(camera.fx() / stride), static_cast<float>(camera.fy() / stride),
+                                               static_cast<float>(camera.cx() / stride), static_cast<float>(camera.cy() / stride));
   c.geometry.grid_width = (depth.cols + stride - 1) / stride;
   c.geometry.grid_height = (depth.rows + stride - 1) / stride;
   c.geometry.spacing_per_depth = static_cast<float>(stride / camera.fx());
@@ -126,7 +132,8 @@ void GlobalModel::setKeyframe(int id, const geometry::SE3& T_w_kf, const cv::Mat
   auto point = [&](int x, int y, Eigen::Vector3f& p) {
     if (x < 0 || y < 0 || x >= depth.cols || y >= depth.rows) return false;
     const float d = depth.at<float>(y, x);
-    if (!(d > 0) || !std::isfinite(d)) return false;
+    // Beyond a million map units is no scene's depth (a corrupt map): nothing later can compute with it.
+    if (!(d > 0) || !(d < kMaxDepth)) return false;
     p = camera.unproject({x, y}, d).cast<float>();
     return true;
   };
@@ -141,8 +148,9 @@ void GlobalModel::setKeyframe(int id, const geometry::SE3& T_w_kf, const cv::Mat
       Eigen::Vector3f p;
       if (!point(x, y, p)) continue;
       const float d = p.z();
-      const float rel2 = var.empty() ? default_rel * default_rel : var.at<float>(y, x) / (d * d);
-      if (!(rel2 <= max_rel2) || !(rel2 > 0)) continue;
+      // At least 0.01% (a variance of zero or below a float's resolution would take all the weight).
+      const float rel2 = std::max(kMinRelative2, var.empty() ? default_rel * default_rel : var.at<float>(y, x) / (d * d));
+      if (!(rel2 <= max_rel2)) continue;
       // The normal from the neighbours two samples away on each side (central differences, one-sided at an
       // edge; the wider baseline halves the depth noise's effect on it); a pixel with no neighbour on the
       // surface in x or in y has none and is left out (the flying pixels at depth edges).
@@ -158,7 +166,7 @@ void GlobalModel::setKeyframe(int id, const geometry::SE3& T_w_kf, const cv::Mat
       else if (down) dv = b - p;
       else if (up) dv = p - a;
       else continue;
-      Eigen::Vector3f n = du.cross(dv);
+      Eigen::Vector3f n = du.normalized().cross(dv.normalized());
       if (!(n.squaredNorm() > 0) || !n.allFinite()) continue;
       n.normalize();
       if (n.dot(p) > 0) n = -n;  // towards the camera

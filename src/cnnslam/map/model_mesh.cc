@@ -1,5 +1,6 @@
 #include "cnnslam/map/model_mesh.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <unordered_map>
@@ -40,8 +41,11 @@ class NearestPoint {
 
  private:
   std::uint64_t key(const Eigen::Vector3f& p, int dx, int dy, int dz) const {
+    // 21 bits an axis; the cell clamped first so that no coordinate overflows the integer (far cells alias,
+    // which only adds candidates that the distance test rejects).
     const auto c = [this](float v, int d) {
-      return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v / cell_)) + d + (1 << 20)) & 0x1fffffu;
+      const double cell = std::clamp(std::floor(static_cast<double>(v) / cell_), -1e15, 1e15);
+      return static_cast<std::uint64_t>(static_cast<std::int64_t>(cell) + d + (1 << 20)) & 0x1fffffu;
     };
     return (c(p.x(), dx) << 42) | (c(p.y(), dy) << 21) | c(p.z(), dz);
   }
@@ -70,18 +74,20 @@ ModelMesh buildMesh(const GlobalModel& model, const std::vector<ModelPoint>& poi
     colour.Prepare(gw, gh, 3, 1);
     std::fill(depth.data_.begin(), depth.data_.end(), std::uint8_t{0});
     std::fill(colour.data_.begin(), colour.data_.end(), std::uint8_t{0});
-    const Eigen::Vector4f& k = kf.uv_from_ray;
+    const Eigen::Vector4f& k = kf.grid_intrinsics;
     for (const KeyframeSample& s : samples) {
       const Eigen::Vector3f& p = s.p_kf;
       if (!(p.z() > 0)) continue;
-      const int u = static_cast<int>((k[0] * p.x() / p.z() + k[2]) * static_cast<float>(gw));
-      const int v = static_cast<int>((k[1] * p.y() / p.z() + k[3]) * static_cast<float>(gh));
-      if (u < 0 || v < 0 || u >= gw || v >= gh) continue;
-      *depth.PointerAt<float>(u, v) = static_cast<float>(p.z() * scale);
+      // Open3D's cell (u, v) holds what projects to [u - 0.5, u + 0.5): the sample's own grid position.
+      const float uf = k[0] * p.x() / p.z() + k[2] + 0.5f, vf = k[1] * p.y() / p.z() + k[3] + 0.5f;
+      if (!(uf >= 0 && vf >= 0 && uf < static_cast<float>(gw) && vf < static_cast<float>(gh))) continue;
+      const int u = static_cast<int>(uf), v = static_cast<int>(vf);
+      const float z = static_cast<float>(p.z() * scale);
+      if (!std::isfinite(z)) continue;
+      *depth.PointerAt<float>(u, v) = z;
       for (int c = 0; c < 3; ++c) *colour.PointerAt<std::uint8_t>(u, v, c) = s.colour[2 - c];  // BGR -> RGB
     }
-    const open3d::camera::PinholeCameraIntrinsic intrinsic(gw, gh, k[0] * gw, k[1] * gh, k[2] * gw - 0.5,
-                                                           k[3] * gh - 0.5);
+    const open3d::camera::PinholeCameraIntrinsic intrinsic(gw, gh, k[0], k[1], k[2], k[3]);
     Eigen::Matrix4d T_w_c = Eigen::Matrix4d::Identity();
     T_w_c.topLeftCorner<3, 3>() = kf.S_w_kf.rotationMatrix();
     T_w_c.topRightCorner<3, 1>() = kf.S_w_kf.translation();

@@ -11,6 +11,13 @@
 namespace cnnslam::map {
 
 namespace {
+constexpr float kMaxRing = 8.0f;  // cells searched around a surfel for its neighbours, at most
+// A cell index that stays within 21 bits of the packed key for any finite coordinate (far cells alias,
+// which only adds candidates that the distance test then rejects).
+std::uint64_t cellBits(float v, float cell, int d) {
+  const double c = std::clamp(std::floor(static_cast<double>(v) / cell), -1e15, 1e15);
+  return static_cast<std::uint64_t>(static_cast<std::int64_t>(c) + d + (1 << 20)) & 0x1fffffu;
+}
 // A sample's footprint radius: half the diagonal of the square between it and its neighbours, widened where
 // the surface is seen at a grazing angle (capped there: such samples are the least certain anyway).
 float footprintRadius(float spacing_per_depth, const Eigen::Vector3f& p, const Eigen::Vector3f& n) {
@@ -35,6 +42,7 @@ void SurfelFusion::addKeyframe(int id, const KeyframeGeometry& kf, std::span<con
       if (stats.fused_samples + stats.new_surfels == before) ++stats.empty_keyframes;
     }
   } count{stats_, used_before};
+  stats_.registration_spread.push_back(0.0f);  // measured below, if it can be
   if (gw <= 0 || gh <= 0) return;
   const Eigen::Matrix3f R = kf.S_w_kf.rotationMatrix().cast<float>();
   const Eigen::Matrix3f Rt = R.transpose();
@@ -43,12 +51,12 @@ void SurfelFusion::addKeyframe(int id, const KeyframeGeometry& kf, std::span<con
   const float inv_scale = 1.0f / scale;
   const Eigen::Vector3f t = kf.S_w_kf.translation().cast<float>();
   if (!R.allFinite() || !t.allFinite()) return;
-  const Eigen::Vector4f& k = kf.uv_from_ray;
+  const Eigen::Vector4f& k = kf.grid_intrinsics;
   const bool votes = num_classes_ > 0 && probabilities.size() == samples.size() * static_cast<std::size_t>(num_classes_);
   auto cellOf = [&](const Eigen::Vector3f& q) -> int {
     if (!(q.z() > 0)) return -1;
-    const float u = (k[0] * q.x() / q.z() + k[2]) * static_cast<float>(gw);
-    const float v = (k[1] * q.y() / q.z() + k[3]) * static_cast<float>(gh);
+    const float u = k[0] * q.x() / q.z() + k[2] + 0.5f;
+    const float v = k[1] * q.y() / q.z() + k[3] + 0.5f;
     if (!(u >= 0 && v >= 0 && u < static_cast<float>(gw) && v < static_cast<float>(gh))) return -1;
     return static_cast<int>(v) * gw + static_cast<int>(u);
   };
@@ -129,10 +137,12 @@ void SurfelFusion::addKeyframe(int id, const KeyframeGeometry& kf, std::span<con
       const float median = *mid;
       for (float& d : diffs) d = std::abs(d - median);
       std::nth_element(diffs.begin(), mid, diffs.end());
-      spread_rel = 1.4826f * *mid;  // the MAD's sigma for a normal distribution
+      // The spread about zero, where the gate is centred: a common offset (a key-frame's scale off the
+      // model's) and the robust sigma about it (1.4826 MAD, a normal distribution's).
+      spread_rel = std::hypot(median, 1.4826f * *mid);
     }
   }
-  stats_.registration_spread.push_back(spread_rel);
+  stats_.registration_spread.back() = spread_rel;
 
   for (std::size_t m = 0; m < samples.size(); ++m) {
     const KeyframeSample& s = samples[m];
@@ -156,7 +166,9 @@ void SurfelFusion::addKeyframe(int id, const KeyframeGeometry& kf, std::span<con
       const float sigma_s = inv_scale / std::sqrt(sf.inverse_variance);
       const float gate = gate_sigmas * std::max(std::sqrt(sigma_m * sigma_m + sigma_s * sigma_s), spread);
       if (along < -gate) {
-        // In front of what this sample sees, along its ray: the sample looked through it.
+        // In front of what this sample sees, along its ray: the sample looked through it. Keller et al.
+        // remove only unstable surfels seen through; with key-frames (tens of views, not thousands of
+        // frames) a wrong layer is as "stable" as a true one, so every surfel is put to the vote.
         if (settings_.free_space && centre && sf.last_keyframe != id) sf.seen_through += 1;
         return;
       }
@@ -172,13 +184,14 @@ void SurfelFusion::addKeyframe(int id, const KeyframeGeometry& kf, std::span<con
     if (best >= 0) {
       Surfel& sf = surfels_[static_cast<std::size_t>(best)];
       const float total = sf.inverse_variance + alpha;
-      sf.position_w = (sf.inverse_variance * sf.position_w + alpha * p_w) / total;
-      const Eigen::Vector3f n = sf.inverse_variance * sf.normal_w + alpha * n_w;
+      const float share = alpha / total;  // the sample's share of the inverse-variance average
+      sf.position_w += share * (p_w - sf.position_w);
+      const Eigen::Vector3f n = (1.0f - share) * sf.normal_w + share * n_w;
       if (n.squaredNorm() > 1e-12f) sf.normal_w = n.normalized();
       sf.inverse_variance = total;
       sf.colour_sum += s.weight * Eigen::Vector3f(s.colour[0], s.colour[1], s.colour[2]);
       sf.confidence += s.weight;
-      sf.radius_w = std::min(sf.radius_w, radius_m * scale);
+      sf.radius_w = std::min(sf.radius_w, radius_m * scale);  // the finest view's footprint (Keller et al.)
       ++stats_.fused_samples;
       if (sf.last_keyframe != id) {
         // One observation, and one vote, per key-frame.
@@ -231,10 +244,7 @@ void SurfelFusion::removeIsolated(std::vector<char>& keep, SurfelStats& stats) c
   const float cell = reach[reach.size() / 2];
   if (!(cell > 0)) return;
   auto keyOf = [cell](const Eigen::Vector3f& p, int dx, int dy, int dz) {
-    const auto c = [cell](float v, int d) {
-      return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v / cell)) + d + (1 << 20)) & 0x1fffffu;
-    };
-    return (c(p.x(), dx) << 42) | (c(p.y(), dy) << 21) | c(p.z(), dz);
+    return (cellBits(p.x(), cell, dx) << 42) | (cellBits(p.y(), cell, dy) << 21) | cellBits(p.z(), cell, dz);
   };
   // The kept surfels sorted by grid cell, and where each cell's run starts.
   std::vector<std::pair<std::uint64_t, int>> order;
@@ -255,7 +265,9 @@ void SurfelFusion::removeIsolated(std::vector<char>& keep, SurfelStats& stats) c
     const Surfel& s = surfels_[static_cast<std::size_t>(i)];
     const float r = radii * s.radius_w;
     const float r2 = r * r;
-    const int ring = std::min(3, static_cast<int>(std::ceil(r / cell)));
+    // A surfel much larger than the median (a far wall) is kept: its neighbourhood is not searched.
+    if (!(r <= kMaxRing * cell)) continue;
+    const int ring = static_cast<int>(std::ceil(r / cell));
     int found = 0;
     for (int dz = -ring; dz <= ring && found < settings_.min_neighbours; ++dz)
       for (int dy = -ring; dy <= ring && found < settings_.min_neighbours; ++dy)

@@ -37,6 +37,9 @@ struct KeyframeSample {
 struct KeyframeGeometry {
   geometry::Sim3 S_w_kf;
   Eigen::Vector4f uv_from_ray;  // (fx / w, fy / h, (cx + 0.5) / w, (cy + 0.5) / h): image position in [0, 1]^2
+  // The sample grid as a camera: (fx, fy, cx, cy) / stride, so that sample (i, j) (pixel (stride i,
+  // stride j)) is at grid coordinates (i, j) and its cell is [i - 0.5, i + 0.5).
+  Eigen::Vector4f grid_intrinsics = Eigen::Vector4f::Zero();
   int grid_width = 0, grid_height = 0;  // samples per row and column
   float spacing_per_depth = 0;          // distance between neighbouring samples over their depth (stride / f)
 };
