@@ -114,6 +114,32 @@ TEST(ImageIo, AHeaderClaimingOver100MegapixelsIsRefusedBeforeDecoding) {
   expectErrorContaining([&] { io::readColorImage(png); }, "huge.png", "20000x20000 pixels, over the 100-megapixel");
   expectErrorContaining([&] { io::readColorImage(jpg); }, "huge.jpg", "20000x20000 pixels, over the 100-megapixel");
   expectErrorContaining([&] { io::readDepthImage(png, 5000.0); }, "huge.png", "100-megapixel");
+  // TIFF (float depth): ImageWidth and ImageLength in the first directory, either byte order.
+  for (const bool little : {true, false}) {
+    std::vector<uchar> t = little ? std::vector<uchar>{'I', 'I', 42, 0, 8, 0, 0, 0} : std::vector<uchar>{'M', 'M', 0, 42, 0, 0, 0, 8};
+    const auto put16 = [&](unsigned v) {
+      t.push_back(static_cast<uchar>(little ? v : v >> 8));
+      t.push_back(static_cast<uchar>(little ? v >> 8 : v));
+    };
+    const auto put32 = [&](std::uint32_t v) {
+      for (int i = 0; i < 4; ++i) t.push_back(static_cast<uchar>(v >> (8 * (little ? i : 3 - i))));
+    };
+    put16(2);
+    for (unsigned tag : {256u, 257u}) {
+      put16(tag);
+      put16(4);  // LONG
+      put32(1);
+      put32(30000);
+    }
+    put32(0);
+    const fs::path tif = dir / (little ? "huge_le.tif" : "huge_be.tif");
+    std::ofstream(tif, std::ios::binary).write(reinterpret_cast<const char*>(t.data()), static_cast<std::streamsize>(t.size()));
+    expectErrorContaining([&] { io::readDepthImage(tif, 1.0); }, tif.filename().string(), "30000x30000 pixels, over the 100-megapixel");
+  }
+  // An ordinary float TIFF still reads.
+  cv::Mat depth(24, 32, CV_32F, cv::Scalar(1.5f));
+  ASSERT_TRUE(cv::imwrite((dir / "ok.tif").string(), depth));
+  EXPECT_EQ(io::readDepthImage(dir / "ok.tif", 1.0).size(), depth.size());
   // The limit is on pixels, not on files: an ordinary image still reads.
   cv::imwrite((dir / "ok.png").string(), img);
   EXPECT_EQ(io::readColorImage(dir / "ok.png").size(), img.size());

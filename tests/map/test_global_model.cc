@@ -186,6 +186,33 @@ TEST(GlobalModel, ASpilledModelIsTheSameModelAndLeavesNoFile) {
 
 // A spill file that cannot take a key-frame (a full disk; here a file-size limit) keeps it in memory: the
 // model is still whole and the same.
+// A key-frame reported again (its depth refined since) reuses its region of the spill file where it fits, so
+// re-reports do not grow the file; the model is that of the latest report.
+TEST(GlobalModel, AKeyframeReportedAgainReusesItsSpillRegion) {
+  const Rendered r = render(1);
+  const cv::Mat& depth = r.frames[0].depth_m;
+  const cv::Mat var = variance(depth, 0.01);
+  test::TempDir dir;
+  map::GlobalModelSettings settings;
+  settings.spill_dir = dir.path();
+  map::GlobalModel model(settings);
+  cv::Mat half = depth.clone();
+  half(cv::Rect(0, 0, depth.cols / 2, depth.rows)).setTo(0.0f);
+  model.setKeyframe(1, *r.frames[0].T_w_c_gt, depth, var, r.frames[0].image_bgr, r.camera);
+  const std::int64_t one = model.spillFileBytes();
+  ASSERT_GT(one, 0);
+  model.setKeyframe(1, *r.frames[0].T_w_c_gt, half, var, r.frames[0].image_bgr, r.camera);
+  EXPECT_EQ(model.spillFileBytes(), one) << "fewer samples fit in the old region";
+  const auto halved = model.fuse();
+  model.setKeyframe(1, *r.frames[0].T_w_c_gt, depth, var, r.frames[0].image_bgr, r.camera);
+  EXPECT_EQ(model.spillFileBytes(), one) << "as many as the region was made for";
+  const auto whole = model.fuse();
+  ASSERT_GT(whole.size(), 1000u);
+  EXPECT_LT(halved.size(), 0.7 * static_cast<double>(whole.size())) << "the latest report is the model";
+  model.setKeyframe(2, *r.frames[0].T_w_c_gt, depth, var, r.frames[0].image_bgr, r.camera);
+  EXPECT_GT(model.spillFileBytes(), one) << "another key-frame takes a region of its own";
+}
+
 TEST(GlobalModel, ASpillFileThatCannotTakeMoreKeepsTheKeyframesInMemory) {
   const Rendered r = render(20);
   test::TempDir dir("cnnslam_spill_full");

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <fstream>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -54,6 +56,48 @@ void checkImageSize(const fs::path& path, std::uint64_t width, std::uint64_t hei
                           " pixels, over the 100-megapixel limit (corrupt?)");
 }
 
+// A TIFF's first image size from its first directory (classic TIFF, either byte order): tags ImageWidth (256)
+// and ImageLength (257), SHORT or LONG. False where the header is not one (the decoder then says why).
+bool tiffImageSize(std::ifstream& in, std::streamoff size, std::uint64_t& width, std::uint64_t& height) {
+  unsigned char head[8];
+  in.seekg(0);
+  if (size < 8 || !in.read(reinterpret_cast<char*>(head), 8)) return false;
+  const bool little = head[0] == 'I' && head[1] == 'I';
+  if (!little && !(head[0] == 'M' && head[1] == 'M')) return false;
+  const auto u16 = [little](const unsigned char* b) {
+    return little ? std::uint32_t{b[0]} | (std::uint32_t{b[1]} << 8) : (std::uint32_t{b[0]} << 8) | std::uint32_t{b[1]};
+  };
+  const auto u32 = [little](const unsigned char* b) {
+    return little ? std::uint32_t{b[0]} | (std::uint32_t{b[1]} << 8) | (std::uint32_t{b[2]} << 16) | (std::uint32_t{b[3]} << 24)
+                  : (std::uint32_t{b[0]} << 24) | (std::uint32_t{b[1]} << 16) | (std::uint32_t{b[2]} << 8) | std::uint32_t{b[3]};
+  };
+  if (u16(head + 2) != 42) return false;  // BigTIFF (43) is left to the decoder's own limit
+  const std::uint32_t ifd = u32(head + 4);
+  unsigned char count_bytes[2];
+  if (ifd + 2u > static_cast<std::uint64_t>(size)) return false;
+  in.seekg(ifd);
+  if (!in.read(reinterpret_cast<char*>(count_bytes), 2)) return false;
+  const std::uint32_t entries = std::min<std::uint32_t>(u16(count_bytes), 4096);
+  bool have_width = false, have_height = false;
+  for (std::uint32_t i = 0; i < entries; ++i) {
+    unsigned char e[12];
+    if (!in.read(reinterpret_cast<char*>(e), 12)) break;
+    const std::uint32_t tag = u16(e), type = u16(e + 2);
+    if (tag != 256 && tag != 257) continue;
+    const std::uint64_t value = type == 3 ? u16(e + 8) : type == 4 ? u32(e + 8) : 0;
+    (tag == 256 ? width : height) = value;
+    (tag == 256 ? have_width : have_height) = true;
+  }
+  return have_width && have_height;
+}
+
+// Every other format, and what a header check here cannot read: OpenCV's own limit (its decoders refuse
+// larger images before allocating), set to the same 100 megapixels unless the user set it.
+void limitDecoders() {
+  static std::once_flag once;
+  std::call_once(once, [] { ::setenv("OPENCV_IO_MAX_IMAGE_PIXELS", "100000000", 0); });
+}
+
 // Decodes the whole entropy-coded stream (at 1/8 scale, grey: every block is still read) and says whether
 // it ends early. `bytes` is the file's content; a size over the limit is thrown as an Error for `path`.
 bool jpegEndsEarly(const std::vector<unsigned char>& bytes, const fs::path& path) {
@@ -94,6 +138,7 @@ bool jpegEndsEarly(const std::vector<unsigned char>& bytes, const fs::path& path
 
 // Reads the last bytes to catch a truncated file that a decoder would silently pad.
 void checkNotTruncated(const fs::path& path) {
+  limitDecoders();
   const std::string ext = lower(path.extension().string());
   std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) throw Error(path, "cannot open image");
@@ -129,6 +174,9 @@ void checkNotTruncated(const fs::path& path) {
     in.seekg(0);
     in.read(reinterpret_cast<char*>(bytes.data()), size);
     if (!in || jpegEndsEarly(bytes, path)) throw Error(path, "truncated or corrupt JPEG (its image data ends early)");
+  } else if (ext == ".tif" || ext == ".tiff") {
+    std::uint64_t width = 0, height = 0;
+    if (tiffImageSize(in, size, width, height)) checkImageSize(path, width, height);
   }
 }
 }  // namespace

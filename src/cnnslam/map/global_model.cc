@@ -52,6 +52,7 @@ class GlobalModel::SpillFile {
       at += n;
     }
   }
+  std::int64_t size() const { return end_; }
   void read(std::int64_t at, void* data, std::size_t bytes) const {
     char* p = static_cast<char*>(data);
     while (bytes > 0) {
@@ -95,6 +96,8 @@ void GlobalModel::loadProbabilities(const Contribution& c, std::vector<float>& p
   spill_->read(c.offset + static_cast<std::int64_t>(c.spilled * sizeof(Sample)), probabilities.data(),
                probabilities.size() * sizeof(float));
 }
+
+std::int64_t GlobalModel::spillFileBytes() const { return spill_ ? spill_->size() : 0; }
 
 void GlobalModel::warnSpillFailed(const char* problem) {
   if (!warned_spill_) spdlog::warn("global model: {}; key-frames stay in memory", problem);
@@ -189,8 +192,21 @@ void GlobalModel::setKeyframe(int id, const geometry::SE3& T_w_kf, const cv::Mat
   if (spill_) {
     // A file that cannot take it (a full disk) leaves the key-frame in memory: the model stays whole.
     try {
-      const std::int64_t offset = spill_->append(c.samples.data(), c.samples.size() * sizeof(Sample));
-      spill_->append(c.probabilities.data(), c.probabilities.size() * sizeof(float));
+      const std::size_t sample_bytes = c.samples.size() * sizeof(Sample);
+      const std::size_t bytes = sample_bytes + c.probabilities.size() * sizeof(float);
+      // A key-frame reported again (its depth refined since) takes its old region back where it fits.
+      const auto old = keyframes_.find(id);
+      std::int64_t offset = -1;
+      if (old != keyframes_.end() && old->second.offset >= 0 && old->second.spill_capacity >= bytes) {
+        offset = old->second.offset;
+        c.spill_capacity = old->second.spill_capacity;
+        spill_->write(offset, c.samples.data(), sample_bytes);
+        spill_->write(offset + static_cast<std::int64_t>(sample_bytes), c.probabilities.data(), bytes - sample_bytes);
+      } else {
+        offset = spill_->append(c.samples.data(), sample_bytes);
+        spill_->append(c.probabilities.data(), bytes - sample_bytes);
+        c.spill_capacity = bytes;
+      }
       c.offset = offset;
       c.spilled = c.samples.size();
       c.spilled_probabilities = c.probabilities.size();

@@ -88,6 +88,8 @@ class GlobalModel {
       const std::function<void(int id, const KeyframeGeometry& kf, std::span<const KeyframeSample> samples)>& f) const;
   int numClasses() const { return num_classes_; }
   const GlobalModelSettings& settings() const { return settings_; }
+  // Bytes written to the spill file so far (0 without one).
+  std::int64_t spillFileBytes() const;
   int keyframes() const { return static_cast<int>(keyframes_.size()); }
 
  private:
@@ -99,6 +101,7 @@ class GlobalModel {
     float footprint = 0;  // the sample spacing at the median depth (its units)
     std::size_t spilled = 0, spilled_probabilities = 0;
     std::int64_t offset = -1;
+    std::size_t spill_capacity = 0;  // bytes of its region in the spill file
   };
   class SpillFile;
   std::vector<ModelPoint> fuseVoxels(ModelStats* stats) const;
