@@ -196,3 +196,28 @@ TEST(ModelMesh, ThreeViewsOfAPlaneMeshIntoThePlane) {
   map::writeMeshPly(dir.path() / "empty_mesh.ply", {}, map::PlyColour::Image);
   EXPECT_TRUE(map::readModelPly(dir.path() / "empty_mesh.ply").empty());
 }
+
+// The voxels' isolated-point rule (global_model.isolated_min_neighbours): a patch flung in front of a wall
+// goes when it is on, and stays when it is off (the default).
+TEST(GlobalModel, AnIsolatedPatchGoesFromTheVoxelsWhenAsked) {
+  cv::Mat d = planeDepth(2.0, 0.0, 1);
+  d(cv::Rect(80, 60, 5, 5)).setTo(0.5f);
+  auto count_in_front = [&](int min_neighbours) {
+    map::GlobalModelSettings settings;
+    settings.isolated_min_neighbours = min_neighbours;
+    map::GlobalModel model(settings);
+    model.setKeyframe(0, at(0.0), d, variance(d, 0.01), kGrey, kCamera);
+    map::ModelStats stats;
+    const auto points = model.fuse(&stats);
+    EXPECT_GT(points.size(), 1000u);
+    int in_front = 0;
+    for (const auto& m : points) in_front += m.position_w.z() < 1.0f;
+    return std::make_pair(in_front, stats.fusion.removed_isolated);
+  };
+  const auto [kept, none_removed] = count_in_front(0);
+  EXPECT_GT(kept, 0);
+  EXPECT_EQ(none_removed, 0u);
+  const auto [left, removed] = count_in_front(4);
+  EXPECT_EQ(left, 0);
+  EXPECT_GT(removed, 0u);
+}

@@ -281,6 +281,7 @@ struct Accumulator {
   Eigen::Vector3d position = Eigen::Vector3d::Zero(), normal = Eigen::Vector3d::Zero(), colour = Eigen::Vector3d::Zero();
   Eigen::Vector3d best_normal = Eigen::Vector3d::UnitZ();
   double weight = 0, normal_weight = 0, best_normal_weight = 0;
+  double spacing = 0;  // weighted sum of the samples' spacing (map units)
   int observations = 0;
   int last_keyframe = -1;
   int first_label = -1;
@@ -314,6 +315,7 @@ std::vector<ModelPoint> GlobalModel::fuseVoxels(ModelStats* stats) const {
   for (const auto& [id, c] : keyframes_) {
     const Eigen::Matrix3f R = c.geometry.S_w_kf.rotationMatrix().cast<float>();
     const float scale = static_cast<float>(c.geometry.S_w_kf.scale());
+    const double spacing_per_unit = static_cast<double>(c.geometry.spacing_per_depth) * scale;  // sample spacing per kf depth unit, in world units
     const Eigen::Vector3f t = c.geometry.S_w_kf.translation().cast<float>();
     if (c.offset >= 0) {
       loadSamples(c, spilled);
@@ -339,6 +341,7 @@ std::vector<ModelPoint> GlobalModel::fuseVoxels(ModelStats* stats) const {
       }
       a.colour += s.weight * Eigen::Vector3d(s.colour[0], s.colour[1], s.colour[2]);
       a.weight += s.weight;
+      a.spacing += s.weight * spacing_per_unit * s.p_kf.z();
       if (a.last_keyframe != id) {
         // One observation (and one vote) per key-frame, however many of its pixels fall in the voxel.
         a.last_keyframe = id;
@@ -378,11 +381,25 @@ std::vector<ModelPoint> GlobalModel::fuseVoxels(ModelStats* stats) const {
       m.label_probability = total > 0 ? *best / total : 0.0f;
       m.label_consistent = a.consistent;
     }
+    // The disc a point stands for: its samples' spacing where that is wider than the voxel (far surfaces).
+    m.radius = static_cast<float>(0.7071 * std::max(voxel, a.spacing / a.weight));
     out.push_back(m);
-    if (stats && a.observations >= 2) {
-      ++stats->multi_view_points;
-      if (!a.histogram.empty() && a.consistent) ++stats->consistent_labels;
+  }
+  // Isolated points go, as the surfels' (with no other within 4 of their radii).
+  std::size_t removed_isolated = 0;
+  if (settings_.isolated_min_neighbours > 0) {
+    std::vector<Eigen::Vector3f> positions(out.size());
+    std::vector<float> reach(out.size());
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      positions[i] = out[i].position_w;
+      reach[i] = static_cast<float>(settings_.surfels.neighbour_radii) * out[i].radius;
     }
+    std::vector<char> keep(out.size(), 1);
+    removed_isolated = markIsolated(positions, reach, settings_.isolated_min_neighbours, keep);
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < out.size(); ++i)
+      if (keep[i]) out[n++] = out[i];
+    out.resize(n);
   }
   // A stable order (the hash map's is not), so outputs are identical run to run.
   std::sort(out.begin(), out.end(), [](const ModelPoint& a, const ModelPoint& b) {
@@ -394,6 +411,12 @@ std::vector<ModelPoint> GlobalModel::fuseVoxels(ModelStats* stats) const {
     stats->keyframes = static_cast<int>(keyframes_.size());
     stats->points = out.size();
     stats->element_size = voxel;
+    stats->fusion.removed_isolated = removed_isolated;
+    for (const ModelPoint& m : out)
+      if (m.observations >= 2) {
+        ++stats->multi_view_points;
+        if (m.label >= 0 && m.label_consistent) ++stats->consistent_labels;
+      }
   }
   return out;
 }

@@ -45,6 +45,10 @@ struct GlobalModelSettings {
   // "surfels": fused into surfels (map/surfel_fusion.h): one layer, ghost layers and isolated points removed.
   std::string fusion = "voxels";
   double voxel_pixels = 1.0;
+  // Voxels: a point with fewer than this many others within 4 of its radii (its samples' spacing) goes;
+  // 0: none. Off by default: on 7-Scenes it takes the points beyond 1 m from 0.39% to 0.10% of the model but
+  // its completeness from 56% to 52% (docs/global_model.md).
+  int isolated_min_neighbours = 0;
   SurfelSettings surfels;
   // Non-empty: the key-frames' samples (about 0.6 MB a key-frame at 320x240, more with classes) live in an
   // unlinked file in this folder, not in memory, and are read back where they are used (fuse, a depth

@@ -233,24 +233,24 @@ void SurfelFusion::addKeyframe(int id, const KeyframeGeometry& kf, std::span<con
   stats_.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-void SurfelFusion::removeIsolated(std::vector<char>& keep, SurfelStats& stats) const {
-  if (settings_.min_neighbours <= 0) return;
-  const float radii = static_cast<float>(settings_.neighbour_radii);
-  std::vector<float> reach;
-  for (std::size_t i = 0; i < surfels_.size(); ++i)
-    if (keep[i]) reach.push_back(radii * surfels_[i].radius_w);
-  if (reach.empty()) return;
-  std::nth_element(reach.begin(), reach.begin() + static_cast<long>(reach.size() / 2), reach.end());
-  const float cell = reach[reach.size() / 2];
-  if (!(cell > 0)) return;
+std::size_t markIsolated(std::span<const Eigen::Vector3f> positions, std::span<const float> reach, int min_neighbours,
+                         std::vector<char>& keep) {
+  if (min_neighbours <= 0 || positions.size() != reach.size() || keep.size() != positions.size()) return 0;
+  std::vector<float> kept_reach;
+  for (std::size_t i = 0; i < positions.size(); ++i)
+    if (keep[i]) kept_reach.push_back(reach[i]);
+  if (kept_reach.empty()) return 0;
+  std::nth_element(kept_reach.begin(), kept_reach.begin() + static_cast<long>(kept_reach.size() / 2), kept_reach.end());
+  const float cell = kept_reach[kept_reach.size() / 2];
+  if (!(cell > 0) || !std::isfinite(cell)) return 0;
   auto keyOf = [cell](const Eigen::Vector3f& p, int dx, int dy, int dz) {
     return (cellBits(p.x(), cell, dx) << 42) | (cellBits(p.y(), cell, dy) << 21) | cellBits(p.z(), cell, dz);
   };
-  // The kept surfels sorted by grid cell, and where each cell's run starts.
+  // The kept points sorted by grid cell, and where each cell's run starts.
   std::vector<std::pair<std::uint64_t, int>> order;
-  order.reserve(surfels_.size());
-  for (std::size_t i = 0; i < surfels_.size(); ++i)
-    if (keep[i]) order.emplace_back(keyOf(surfels_[i].position_w, 0, 0, 0), static_cast<int>(i));
+  order.reserve(positions.size());
+  for (std::size_t i = 0; i < positions.size(); ++i)
+    if (keep[i]) order.emplace_back(keyOf(positions[i], 0, 0, 0), static_cast<int>(i));
   std::sort(order.begin(), order.end());
   std::unordered_map<std::uint64_t, std::pair<int, int>> runs;
   runs.reserve(order.size());
@@ -262,28 +262,38 @@ void SurfelFusion::removeIsolated(std::vector<char>& keep, SurfelStats& stats) c
   }
   std::vector<int> isolated;
   for (const auto& [key, i] : order) {
-    const Surfel& s = surfels_[static_cast<std::size_t>(i)];
-    const float r = radii * s.radius_w;
+    const Eigen::Vector3f& p = positions[static_cast<std::size_t>(i)];
+    const float r = reach[static_cast<std::size_t>(i)];
     const float r2 = r * r;
-    // A surfel much larger than the median (a far wall) is kept: its neighbourhood is not searched.
+    // A point reaching much further than the median (a far wall's) is kept: its neighbourhood is not searched.
     if (!(r <= kMaxRing * cell)) continue;
     const int ring = static_cast<int>(std::ceil(r / cell));
     int found = 0;
-    for (int dz = -ring; dz <= ring && found < settings_.min_neighbours; ++dz)
-      for (int dy = -ring; dy <= ring && found < settings_.min_neighbours; ++dy)
-        for (int dx = -ring; dx <= ring && found < settings_.min_neighbours; ++dx) {
-          const auto it = runs.find(keyOf(s.position_w, dx, dy, dz));
+    for (int dz = -ring; dz <= ring && found < min_neighbours; ++dz)
+      for (int dy = -ring; dy <= ring && found < min_neighbours; ++dy)
+        for (int dx = -ring; dx <= ring && found < min_neighbours; ++dx) {
+          const auto it = runs.find(keyOf(p, dx, dy, dz));
           if (it == runs.end()) continue;
-          for (int e = it->second.first; e < it->second.second && found < settings_.min_neighbours; ++e) {
+          for (int e = it->second.first; e < it->second.second && found < min_neighbours; ++e) {
             const int j = order[static_cast<std::size_t>(e)].second;
-            if (j != i && (surfels_[static_cast<std::size_t>(j)].position_w - s.position_w).squaredNorm() <= r2) ++found;
+            if (j != i && (positions[static_cast<std::size_t>(j)] - p).squaredNorm() <= r2) ++found;
           }
         }
-    if (found < settings_.min_neighbours) isolated.push_back(i);
+    if (found < min_neighbours) isolated.push_back(i);
   }
-  // Decided on the same set for every surfel, then removed.
+  // Decided on the same set for every point, then removed.
   for (int i : isolated) keep[static_cast<std::size_t>(i)] = 0;
-  stats.removed_isolated += isolated.size();
+  return isolated.size();
+}
+
+void SurfelFusion::removeIsolated(std::vector<char>& keep, SurfelStats& stats) const {
+  std::vector<Eigen::Vector3f> positions(surfels_.size());
+  std::vector<float> reach(surfels_.size());
+  for (std::size_t i = 0; i < surfels_.size(); ++i) {
+    positions[i] = surfels_[i].position_w;
+    reach[i] = static_cast<float>(settings_.neighbour_radii) * surfels_[i].radius_w;
+  }
+  stats.removed_isolated += markIsolated(positions, reach, settings_.min_neighbours, keep);
 }
 
 std::vector<ModelPoint> SurfelFusion::finish(SurfelStats* stats_out) {

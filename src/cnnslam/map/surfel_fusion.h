@@ -71,6 +71,11 @@ struct SurfelStats {
   std::vector<float> registration_spread;  // per key-frame in order: measured spread over depth (0: none)
 };
 
+// Clears keep[i] for each kept point with fewer than min_neighbours other kept points within reach[i]
+// (points flung away by a bad depth have no surface around them); returns how many.
+std::size_t markIsolated(std::span<const Eigen::Vector3f> positions, std::span<const float> reach, int min_neighbours,
+                         std::vector<char>& keep);
+
 class SurfelFusion {
  public:
   explicit SurfelFusion(SurfelSettings settings = {}, int num_classes = 0);

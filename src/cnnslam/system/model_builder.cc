@@ -104,12 +104,12 @@ nlohmann::json ModelBuilder::fuse() {
   const bool semantic = segmenter_ && model_.numClasses() > 0;
   nlohmann::json fusion = {{"method", model_.settings().fusion},
                            {"seconds", fuse_s},
-                           {"ms_per_keyframe", stats.keyframes ? 1e3 * fuse_s / stats.keyframes : 0.0}};
+                           {"ms_per_keyframe", stats.keyframes ? 1e3 * fuse_s / stats.keyframes : 0.0},
+                           {"removed_isolated", stats.fusion.removed_isolated}};
   if (model_.settings().fusion == "surfels")
     fusion.update({{"fused_samples", stats.fusion.fused_samples},
                    {"new_surfels", stats.fusion.new_surfels},
                    {"removed_seen_through", stats.fusion.removed_seen_through},
-                   {"removed_isolated", stats.fusion.removed_isolated},
                    {"removed_unobserved", stats.fusion.removed_unobserved},
                    {"empty_keyframes", stats.fusion.empty_keyframes},
                    {"registration_spread", stats.fusion.registration_spread}});

@@ -125,6 +125,7 @@ std::vector<std::pair<std::string, Field>> fields(SystemConfig& c) {
       {"global_model.stride", &c.global_model.stride},
       {"global_model.max_relative_sigma", &c.global_model.max_relative_sigma},
       {"global_model.voxel_pixels", &c.global_model.voxel_pixels},
+      {"global_model.isolated_min_neighbours", &c.global_model.isolated_min_neighbours},
       {"global_model.surfel_association_sigmas", &c.global_model.surfels.association_sigmas},
       {"global_model.surfel_max_normal_angle_deg", &c.global_model.surfels.max_normal_angle_deg},
       {"global_model.surfel_free_space", &c.global_model.surfels.free_space},
