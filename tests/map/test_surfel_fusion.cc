@@ -11,6 +11,8 @@
 #include "cnnslam/map/global_model.h"
 #include "cnnslam/map/model_mesh.h"
 #include "cnnslam/map/model_ply.h"
+#include "cnnslam/map/surfel_fusion.h"
+#include "cnnslam/util/error.h"
 #include "test_support.h"
 
 using namespace cnnslam;
@@ -220,4 +222,16 @@ TEST(GlobalModel, AnIsolatedPatchGoesFromTheVoxelsWhenAsked) {
   const auto [left, removed] = count_in_front(4);
   EXPECT_EQ(left, 0);
   EXPECT_GT(removed, 0u);
+}
+
+TEST(GlobalModel, AnUnknownFusionIsAnErrorNamingTheKey) {
+  map::GlobalModelSettings settings;
+  settings.fusion = "octree";
+  try {
+    map::GlobalModel model(settings);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("global_model.fusion"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("octree"), std::string::npos) << e.what();
+  }
 }

@@ -76,7 +76,7 @@ class GlobalModel::SpillFile {
 
 GlobalModel::GlobalModel(GlobalModelSettings settings) : settings_(std::move(settings)) {
   if (settings_.fusion != "voxels" && settings_.fusion != "surfels")
-    throw Error("model.fusion: '" + settings_.fusion + "' is neither 'voxels' nor 'surfels'");
+    throw Error("global_model.fusion: '" + settings_.fusion + "' is neither 'voxels' nor 'surfels'");
   if (!settings_.spill_dir.empty()) spill_ = std::make_unique<SpillFile>(settings_.spill_dir);
 }
 GlobalModel::~GlobalModel() = default;
