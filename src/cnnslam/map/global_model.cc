@@ -158,7 +158,7 @@ void GlobalModel::setKeyframe(int id, const geometry::SE3& T_w_kf, const cv::Mat
       // edge; the wider baseline halves the depth noise's effect on it); a pixel with no neighbour on the
       // surface in x or in y has none and is left out (the flying pixels at depth edges).
       const int h = 2 * stride;
-      Eigen::Vector3f a, b, du, dv;
+      Eigen::Vector3f a = Eigen::Vector3f::Zero(), b = Eigen::Vector3f::Zero(), du, dv;
       const bool left = neighbour(x - h, y, d, h, a), right = neighbour(x + h, y, d, h, b);
       if (left && right) du = b - a;
       else if (right) du = b - p;

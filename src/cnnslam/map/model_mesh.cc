@@ -41,13 +41,7 @@ class NearestPoint {
 
  private:
   std::uint64_t key(const Eigen::Vector3f& p, int dx, int dy, int dz) const {
-    // 21 bits an axis; the cell clamped first so that no coordinate overflows the integer (far cells alias,
-    // which only adds candidates that the distance test rejects).
-    const auto c = [this](float v, int d) {
-      const double cell = std::clamp(std::floor(static_cast<double>(v) / cell_), -1e15, 1e15);
-      return static_cast<std::uint64_t>(static_cast<std::int64_t>(cell) + d + (1 << 20)) & 0x1fffffu;
-    };
-    return (c(p.x(), dx) << 42) | (c(p.y(), dy) << 21) | c(p.z(), dz);
+    return gridCellKey(p, static_cast<float>(cell_), dx, dy, dz);
   }
   const std::vector<ModelPoint>& points_;
   double cell_;
@@ -77,11 +71,9 @@ ModelMesh buildMesh(const GlobalModel& model, const std::vector<ModelPoint>& poi
     const Eigen::Vector4f& k = kf.grid_intrinsics;
     for (const KeyframeSample& s : samples) {
       const Eigen::Vector3f& p = s.p_kf;
-      if (!(p.z() > 0)) continue;
       // Open3D's cell (u, v) holds what projects to [u - 0.5, u + 0.5): the sample's own grid position.
-      const float uf = k[0] * p.x() / p.z() + k[2] + 0.5f, vf = k[1] * p.y() / p.z() + k[3] + 0.5f;
-      if (!(uf >= 0 && vf >= 0 && uf < static_cast<float>(gw) && vf < static_cast<float>(gh))) continue;
-      const int u = static_cast<int>(uf), v = static_cast<int>(vf);
+      int u = 0, v = 0;
+      if (!kf.cellOf(p, u, v)) continue;
       const float z = static_cast<float>(p.z() * scale);
       if (!std::isfinite(z)) continue;
       *depth.PointerAt<float>(u, v) = z;

@@ -12,8 +12,6 @@ namespace cnnslam::map {
 
 namespace {
 constexpr float kMaxRing = 8.0f;  // cells searched around a surfel for its neighbours, at most
-// A cell index that stays within 21 bits of the packed key for any finite coordinate (far cells alias,
-// which only adds candidates that the distance test then rejects).
 std::uint64_t cellBits(float v, float cell, int d) {
   const double c = std::clamp(std::floor(static_cast<double>(v) / cell), -1e15, 1e15);
   return static_cast<std::uint64_t>(static_cast<std::int64_t>(c) + d + (1 << 20)) & 0x1fffffu;
@@ -26,6 +24,10 @@ float footprintRadius(float spacing_per_depth, const Eigen::Vector3f& p, const E
   return 0.7071f * spacing_per_depth * z / std::max(cos_view, 0.3f);
 }
 }  // namespace
+
+std::uint64_t gridCellKey(const Eigen::Vector3f& p, float cell, int dx, int dy, int dz) {
+  return (cellBits(p.x(), cell, dx) << 42) | (cellBits(p.y(), cell, dy) << 21) | cellBits(p.z(), cell, dz);
+}
 
 SurfelFusion::SurfelFusion(SurfelSettings settings, int num_classes)
     : settings_(settings), num_classes_(std::max(0, num_classes)) {}
@@ -51,14 +53,10 @@ void SurfelFusion::addKeyframe(int id, const KeyframeGeometry& kf, std::span<con
   const float inv_scale = 1.0f / scale;
   const Eigen::Vector3f t = kf.S_w_kf.translation().cast<float>();
   if (!R.allFinite() || !t.allFinite()) return;
-  const Eigen::Vector4f& k = kf.grid_intrinsics;
   const bool votes = num_classes_ > 0 && probabilities.size() == samples.size() * static_cast<std::size_t>(num_classes_);
   auto cellOf = [&](const Eigen::Vector3f& q) -> int {
-    if (!(q.z() > 0)) return -1;
-    const float u = k[0] * q.x() / q.z() + k[2] + 0.5f;
-    const float v = k[1] * q.y() / q.z() + k[3] + 0.5f;
-    if (!(u >= 0 && v >= 0 && u < static_cast<float>(gw) && v < static_cast<float>(gh))) return -1;
-    return static_cast<int>(v) * gw + static_cast<int>(u);
+    int u = 0, v = 0;
+    return kf.cellOf(q, u, v) ? v * gw + u : -1;
   };
 
   // The existing surfels by the grid cell they project into (a counting sort), with their position in the
@@ -243,9 +241,7 @@ std::size_t markIsolated(std::span<const Eigen::Vector3f> positions, std::span<c
   std::nth_element(kept_reach.begin(), kept_reach.begin() + static_cast<long>(kept_reach.size() / 2), kept_reach.end());
   const float cell = kept_reach[kept_reach.size() / 2];
   if (!(cell > 0) || !std::isfinite(cell)) return 0;
-  auto keyOf = [cell](const Eigen::Vector3f& p, int dx, int dy, int dz) {
-    return (cellBits(p.x(), cell, dx) << 42) | (cellBits(p.y(), cell, dy) << 21) | cellBits(p.z(), cell, dz);
-  };
+  auto keyOf = [cell](const Eigen::Vector3f& p, int dx, int dy, int dz) { return gridCellKey(p, cell, dx, dy, dz); };
   // The kept points sorted by grid cell, and where each cell's run starts.
   std::vector<std::pair<std::uint64_t, int>> order;
   order.reserve(positions.size());

@@ -42,7 +42,23 @@ struct KeyframeGeometry {
   Eigen::Vector4f grid_intrinsics = Eigen::Vector4f::Zero();
   int grid_width = 0, grid_height = 0;  // samples per row and column
   float spacing_per_depth = 0;          // distance between neighbouring samples over their depth (stride / f)
+
+  // The grid cell (u, v) that q (in the key-frame's frame) projects into; false outside the grid or behind.
+  bool cellOf(const Eigen::Vector3f& q, int& u, int& v) const {
+    if (!(q.z() > 0)) return false;
+    const float uf = grid_intrinsics[0] * q.x() / q.z() + grid_intrinsics[2] + 0.5f;
+    const float vf = grid_intrinsics[1] * q.y() / q.z() + grid_intrinsics[3] + 0.5f;
+    if (!(uf >= 0 && vf >= 0 && uf < static_cast<float>(grid_width) && vf < static_cast<float>(grid_height))) return false;
+    u = static_cast<int>(uf);
+    v = static_cast<int>(vf);
+    return true;
+  }
 };
+
+// A 64-bit key of the cubic cell of edge `cell` that p lies in, offset by (dx, dy, dz) cells: 21 bits an axis,
+// the cell index clamped first so that no finite coordinate overflows the integer (far cells alias, which
+// only adds candidates that a distance test then rejects).
+std::uint64_t gridCellKey(const Eigen::Vector3f& p, float cell, int dx = 0, int dy = 0, int dz = 0);
 
 struct SurfelSettings {
   // A sample and a surfel are one surface when their depths along the sample's ray differ by at most this
