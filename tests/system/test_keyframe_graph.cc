@@ -383,3 +383,44 @@ TEST(KeyframeGraph, AReportOfTheWrongSizeIsAnErrorAtFinish) {
     EXPECT_NE(std::string(e.what()).find("its depth 10x10"), std::string::npos) << e.what();
   }
 }
+
+// The odometry made key-frame 0 active again from key-frame 28 (FrameReport::reused_from_keyframe_id): the
+// frame tracked against both measures the pose between them, and that edge alone (no loop, view or bundle
+// edges) pulls a drift back, as a loop would.
+TEST(KeyframeGraph, AReusedKeyframeIsAnEdgeThatRemovesDrift) {
+  const std::vector<geometry::SE3> odometry = driftedPoses(orbit(), 0.5);
+  const geometry::SE3& truth_last = orbit().views.back().T_w_c;
+  const double rotation_before = angleDeg(odometry.back().so3() * truth_last.so3().inverse());
+  ASSERT_GT(rotation_before, 10.0);
+  system::KeyframeGraphSettings settings;
+  settings.view_candidates = 0;
+  settings.loop_closure = false;
+  settings.feature_rotations = false;
+  settings.bundle_window = 0;
+  system::KeyframeGraph graph(orbit().camera, 4, tracking::TrackerSettings{}, tracking::SelectionSettings{}, settings);
+  const int n = static_cast<int>(odometry.size());
+  for (int i = 0; i < n; ++i) {
+    graph.onKeyframe(report(orbit(), odometry, i, false));
+    publish::FrameReport f;
+    f.index = i;
+    f.timestamp_s = i;
+    f.T_w_c = odometry[static_cast<std::size_t>(i)];
+    f.tracked = true;
+    f.keyframe_id = i;
+    graph.onFrame(f);
+    graph.onKeyframe(report(orbit(), odometry, i, true));
+    if (i != n - 2) continue;
+    // A frame at key-frame n-2's pose, tracked against key-frame 0 as well (exactly, here).
+    publish::FrameReport reuse = f;
+    reuse.timestamp_s = i + 0.5;
+    reuse.keyframe_id = 0;
+    reuse.reused_from_keyframe_id = i;
+    reuse.T_from_c = geometry::SE3();
+    reuse.T_w_c = odometry[0] * (orbit().views[0].T_w_c.inverse() * orbit().views[static_cast<std::size_t>(i)].T_w_c);
+    graph.onFrame(reuse);
+  }
+  graph.finish();
+  EXPECT_EQ(graph.stats().reuse_edges, 1);
+  const geometry::Sim3& last = graph.keyframePoses().at(n - 1);
+  EXPECT_LT(angleDeg(last.so3() * truth_last.so3().inverse()), 0.3 * rotation_before) << "before " << rotation_before;
+}

@@ -317,3 +317,37 @@ TEST(Odometry, NoDepthForTheFirstKeyframe) {
   EXPECT_TRUE(run->rec.frames[2].tracked) << "the first frame with depth starts the map";
   EXPECT_EQ(run->stats.keyframe_depth_failures, 2);
 }
+
+// The camera goes along a path and back along it (the frames again in reverse): on the way back key-frames
+// fall due where old ones lie, and those become active again instead of new ones, with each frame placed
+// where it was on the way out.
+TEST(Odometry, AKeyframeNearThePoseIsReusedInsteadOfANewOne) {
+  const auto o = smallSequence(synth::MotionKind::Handheld, 120, 11);
+  auto frames = renderSequence(o);
+  const size_t n = frames.size();
+  for (size_t k = n - 1; k-- > 0;) {
+    data::Frame f = frames[k];
+    f.index = static_cast<int>(frames.size());
+    f.timestamp_s = frames.back().timestamp_s + 1.0 / 30;
+    frames.push_back(f);
+  }
+  system::OdometrySettings fresh;
+  fresh.keyframes.reuse_within = 0;
+  const auto without = runOdometry(frames, synth::synthCamera(o), fresh);
+  const auto with = runOdometry(frames, synth::synthCamera(o));
+  EXPECT_EQ(without->stats.keyframe_reuses, 0);
+  EXPECT_GE(with->stats.keyframe_reuses, 1);
+  EXPECT_LT(with->stats.keyframes, without->stats.keyframes);
+  EXPECT_EQ(with->stats.lost_frames, 0);
+  // Frames tracked against an old key-frame name it, and are where they were on the way out.
+  int against_old = 0;
+  for (size_t i = n; i < frames.size(); ++i) {
+    const size_t twin = 2 * n - 2 - i;
+    const geometry::SE3 d = with->rec.trajectory[twin].T_w_c.inverse() * with->rec.trajectory[i].T_w_c;
+    EXPECT_LT(d.translation().norm(), 0.005) << "frame " << i << ", the twin of " << twin;
+    if (with->rec.frames[i].keyframe_id >= 0 && with->rec.frames[i].keyframe_id < with->rec.frames[n - 1].keyframe_id)
+      ++against_old;
+  }
+  EXPECT_GT(against_old, 0);
+  EXPECT_LT(ateSe3(frames, with->rec.trajectory), 0.005);
+}

@@ -31,6 +31,11 @@ struct FrameReport {
   bool duplicate = false;     // the image is the previous one again (a repeated frame)
   bool relocalised = false;   // found again among all key-frames (features, then direct alignment)
   bool reinitialised = false; // lost too long: a new key-frame started here at the best pose estimate
+  // An older key-frame made active again on this frame (tracking::KeyframePolicy::reuse_within): the
+  // key-frame the frame was first tracked against, and its pose relative to that one by that tracking; the
+  // two trackings of one frame measure the pose between the key-frames (-1: none).
+  int reused_from_keyframe_id = -1;
+  geometry::SE3 T_from_c;
 };
 
 // How a key-frame's pose relates to its parent's.

@@ -149,6 +149,39 @@ void KeyframeGraph::onFrame(const publish::FrameReport& r) {
     f.T_kf_c = it->second.inverse() * r.T_w_c;
   }
   frames_.push_back(f);
+  const auto from = odometry_poses_.find(r.reused_from_keyframe_id);
+  if (r.tracked && from != odometry_poses_.end() && it != odometry_poses_.end()) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    reuse_edges_.push_back({from->first, r.keyframe_id, r.T_from_c * f.T_kf_c.inverse()});
+  }
+}
+
+int KeyframeGraph::addReuseEdges() {
+  std::vector<ReuseEdge> edges, waiting;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    edges.swap(reuse_edges_);
+  }
+  int added = 0;
+  for (const ReuseEdge& e : edges) {
+    const auto a = nodes_.find(e.from), b = nodes_.find(e.to);
+    if (a == nodes_.end() || b == nodes_.end()) {
+      waiting.push_back(e);
+      continue;
+    }
+    // As a tracking edge: the odometry's relative pose, the scale from the depth maps. Removable: a reuse
+    // the rest of the graph contradicts is taken out.
+    double rho = depthRatio(*a->second, *b->second, e.T_from_to.inverse());
+    if (!(rho > 0) || !settings_.optimise_scale) rho = 1.0;
+    addEdge(*a->second, *b->second, geometry::Sim3::fromSE3(e.T_from_to, 1.0 / rho),
+            settings_.tracking_sigma_translation, settings_.tracking_sigma_rotation, settings_.tracking_sigma_log_scale,
+            true);
+    ++added;
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  reuse_edges_.insert(reuse_edges_.begin(), waiting.begin(), waiting.end());
+  stats_.reuse_edges += added;
+  return added;
 }
 
 void KeyframeGraph::onKeyframe(const publish::KeyframeReport& r) {
@@ -704,10 +737,11 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
   }
 
   loops_.add(k.id, std::move(features));
+  const int reuse_edges = addReuseEdges();
 
   optimize::PoseGraphResult result;
   double optimise_s = 0;
-  if (view_edges + loop_edges + rotation_edges + bundle_edges > 0) {
+  if (view_edges + loop_edges + rotation_edges + bundle_edges + reuse_edges > 0) {
     optimize::PoseGraphSettings gs = settings_.graph;
     gs.optimise_scale = settings_.optimise_scale;
     const auto t0 = std::chrono::steady_clock::now();
@@ -729,7 +763,7 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
   stats_.loop_candidates += candidates;
   stats_.rejected_alignments += rejected;
   stats_.rejected_edges += result.rejected_edges;
-  if (view_edges + loop_edges + rotation_edges + bundle_edges > 0) ++stats_.optimisations;
+  if (view_edges + loop_edges + rotation_edges + bundle_edges + reuse_edges > 0) ++stats_.optimisations;
   stats_.optimise_s += optimise_s;
   for (const auto& l : new_loops) stats_.loops.push_back(l);
 }

@@ -111,6 +111,7 @@ struct KeyframeGraphSettings {
 struct KeyframeGraphStats {
   int keyframes = 0;
   int tracking_edges = 0, view_edges = 0, loop_edges = 0;
+  int reuse_edges = 0;                         // between a key-frame and an older one made active again
   int feature_rotations = 0;                   // tracking edges whose rotation is the features'
   int rotation_edges = 0;                      // rotation-only edges from features
   int bundle_adjustments = 0, bundle_edges = 0;  // windows solved and usable, edges from them
@@ -220,6 +221,9 @@ class KeyframeGraph : public publish::OutputSink {
   // `loop_poses` (id -> its pose to start from); adds its edges, returns how many.
   int bundleEdges(const Node& k, const loop::LoopDetector::Features& features,
                   const std::map<int, geometry::Sim3>& loop_poses);
+  // The edges of the key-frames reused since (FrameReport::reused_from_keyframe_id) whose nodes are both in
+  // the graph; the others wait for their nodes. Returns how many were added.
+  int addReuseEdges();
   void addEdge(const Node& from, const Node& to, const geometry::Sim3& S_from_to, double sigma_t, double sigma_r,
                double sigma_s, bool removable, const std::optional<Eigen::Matrix<double, 6, 6>>& information = {});
 
@@ -249,6 +253,11 @@ class KeyframeGraph : public publish::OutputSink {
   std::string error_;
   KeyframeGraphStats stats_;
   publish::KeyframePosesReport latest_poses_;  // after the latest optimisation (guarded by mutex_)
+  struct ReuseEdge {
+    int from = -1, to = -1;
+    geometry::SE3 T_from_to;
+  };
+  std::vector<ReuseEdge> reuse_edges_;  // from the frame thread to the worker (guarded by mutex_)
   std::thread worker_;
 };
 

@@ -7,6 +7,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <future>
 #include <limits>
@@ -163,18 +164,76 @@ bool Odometry::completeKeyframe(const data::Frame& frame, const cv::Mat& image_p
   if (settings_.recovery.relocalisation)
     relocaliser_.add(kf->id, relocaliser_.extract(image_proc, depth, undistorter_.output()));
   keyframes_[kf->id] = kf;
-  if (active_) {
-    reportKeyframe(*active_, true);
-    recent_.push_front(active_);
-    while (static_cast<int>(recent_.size()) > settings_.recovery_keyframes) {
-      retire(*recent_.back());
-      recent_.pop_back();
-    }
-  }
+  demoteActive();
   active_ = kf;
   ++stats_.keyframes;
   reportKeyframe(*kf, false);
   return true;
+}
+
+void Odometry::demoteActive() {
+  if (!active_) return;
+  // One without its pyramid (a retired or loaded key-frame made active again) was not refined since its last
+  // report: its depth is what the sinks have.
+  if (active_->pyramid) reportKeyframe(*active_, true);
+  recent_.push_front(active_);
+  while (static_cast<int>(recent_.size()) > settings_.recovery_keyframes) {
+    retire(*recent_.back());
+    recent_.pop_back();
+  }
+}
+
+bool Odometry::reuseKeyframe(const geometry::SE3& T_w_c, double typical_rms, int frame_index,
+                             publish::FrameReport& report) {
+  const tracking::KeyframePolicy& policy = settings_.keyframes;
+  if (!(policy.reuse_within > 0)) return false;
+  constexpr double kDeg = 180.0 / 3.14159265358979323846;
+  // The nearest key-frames by pose, each within reuse_within of both limits.
+  std::vector<std::pair<double, Keyframe*>> near;
+  for (const auto& [id, kf] : keyframes_) {
+    if (kf == active_) continue;
+    const geometry::SE3 T_kf_c = kf->T_w_kf.inverse() * T_w_c;
+    const double t = T_kf_c.translation().norm() / std::max(1e-6, kf->reference.meanDepth()) /
+                     policy.max_relative_translation;
+    const double r = T_kf_c.so3().log().norm() * kDeg / policy.max_rotation_deg;
+    if (t <= policy.reuse_within && r <= policy.reuse_within) near.push_back({t + r, kf.get()});
+  }
+  if (near.empty()) return false;
+  constexpr std::size_t kTried = 2;  // each is one more alignment in this frame
+  std::partial_sort(near.begin(), near.begin() + static_cast<long>(std::min(kTried, near.size())), near.end(),
+                    [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (std::size_t i = 0; i < std::min(kTried, near.size()); ++i) {
+    Keyframe& kf = *near[i].second;
+    // Fresh brightness: the old key-frame's exposure is its own.
+    tracking::TrackingResult r =
+        tracker_.track(kf.reference, *current_, T_w_c.inverse() * kf.T_w_kf, 0, 0, static_cast<float>(typical_rms));
+    believe(kf, r, -1);
+    if (!r.ok ||
+        policy.reason(r.T_cur_ref, kf.reference.meanDepth(), r.inside_share, r.residual_rms, typical_rms) != nullptr)
+      continue;
+    report.reused_from_keyframe_id = active_->id;
+    report.T_from_c = active_->T_w_kf.inverse() * T_w_c;
+    const std::shared_ptr<Keyframe> next = keyframes_.at(kf.id);
+    const auto in_recent = std::find(recent_.begin(), recent_.end(), next);
+    if (in_recent != recent_.end()) recent_.erase(in_recent);
+    demoteActive();
+    active_ = next;
+    const geometry::SE3 T_w_c_reused = kf.T_w_kf * r.T_cur_ref.inverse();
+    spdlog::debug("frame {}: key-frame {} is near ({:.2f} of the limits); tracked against it again, {:.3f} mean "
+                  "depths from the active key-frame's pose", frame_index, kf.id, near[i].first,
+                  (T_w_c.inverse() * T_w_c_reused).translation().norm() / std::max(1e-6, kf.reference.meanDepth()));
+    ++stats_.keyframe_reuses;
+    // The pose in the old key-frame's frame is this frame's pose; the velocity stays the one measured.
+    report.T_w_c = T_w_c_reused;
+    report.keyframe_id = kf.id;
+    report.usable_share = r.usable_share;
+    report.residual_rms = r.residual_rms;
+    T_w_last_ = T_w_c_reused;
+    a_last_ = r.brightness_a;
+    b_last_ = r.brightness_b;
+    return true;
+  }
+  return false;
 }
 
 void Odometry::retire(Keyframe& kf) {
@@ -205,7 +264,7 @@ void Odometry::reportKeyframe(const Keyframe& kf, bool final) {
 
 void Odometry::finish() {
   completePending(true);
-  if (active_) reportKeyframe(*active_, true);
+  if (active_ && active_->pyramid) reportKeyframe(*active_, true);  // else unchanged since its last report
 }
 
 Odometry::~Odometry() {
@@ -215,7 +274,8 @@ Odometry::~Odometry() {
 
 void Odometry::refineKeyframe(const geometry::SE3& T_cur_kf) {
   Keyframe& kf = *active_;
-  if (kf.depth_m.empty() || kf.depth_var_m2.empty()) return;
+  // Not a retired or loaded key-frame made active again: its image is gone, its depth final.
+  if (!kf.pyramid || kf.depth_m.empty() || kf.depth_var_m2.empty()) return;
   depth::StereoSettings st;
   st.stride = settings_.refinement.stride;
   st.image_noise_sigma = settings_.tracker.image_noise_sigma;
@@ -396,7 +456,7 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
       if (r.ok) {
         spdlog::debug("frame {}: recovered against key-frame {}", frame.index, kf->id);
         // The failed key-frame stays available for later recoveries, in the recovered one's place.
-        reportKeyframe(*active_, true);
+        if (active_->pyramid) reportKeyframe(*active_, true);
         *it = active_;
         active_ = kf;
         result = r;
@@ -477,6 +537,10 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
       settings_.keyframes.reason(result.T_cur_ref, active_->reference.meanDepth(), result.inside_share,
                                  result.residual_rms, typical_before)) {
     t0 = Clock::now();
+    if (reuseKeyframe(T_w_c, typical_before, frame.index, report)) {
+      report.keyframe_ms += ms_since(t0);
+      return finish(report);
+    }
     NewKeyframe how;
     how.depth_reference = active_.get();
     how.parent_id = active_->id;

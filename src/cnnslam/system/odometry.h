@@ -137,6 +137,7 @@ struct OdometryStats {
   int duplicate_frames = 0;        // the previous image again
   int hypothesis_recoveries = 0;   // tracked from another motion hypothesis than the velocity's
   int relocalisations = 0, reinitialisations = 0;
+  int keyframe_reuses = 0;         // a key-frame was due, and an existing one near the pose became active again
   int keyframe_depth_failures = 0;
   int refined_frames = 0;          // frames whose stereo was fused into the key-frame
   long refined_pixels = 0;
@@ -220,6 +221,12 @@ class Odometry {
   bool relocalise(const data::Frame& frame, publish::FrameReport& report);
   // A key-frame leaves the recent ones: only what tracking and relocalisation need of it stays.
   static void retire(Keyframe& kf);
+  // Where a key-frame is due: an existing key-frame near T_w_c that the frame tracks against as well as the
+  // policy asks of any becomes the active one again (KeyframePolicy::reuse_within); true when one did.
+  bool reuseKeyframe(const geometry::SE3& T_w_c, double typical_rms, int frame_index, publish::FrameReport& report);
+  // The active key-frame makes way for `next`: reported with its final depth (where it has changed) and
+  // kept among the recent ones; the oldest of those retires.
+  void demoteActive();
   // Makes the pending key-frame active if its depth is ready (or waits for it); true when one was made.
   bool completePending(bool wait);
   void refineKeyframe(const geometry::SE3& T_cur_kf);

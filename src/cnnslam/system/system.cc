@@ -315,6 +315,7 @@ std::string System::finish(bool after_error) {
       const KeyframeGraphStats gs = graph_->stats();
       graph_json_ = {{"keyframes", gs.keyframes},
                      {"tracking_edges", gs.tracking_edges},
+                     {"reuse_edges", gs.reuse_edges},
                      {"view_edges", gs.view_edges},
                      {"loop_edges", gs.loop_edges},
                      {"feature_rotations", gs.feature_rotations},
@@ -394,6 +395,7 @@ nlohmann::json System::report() const {
                    {"hypothesis_recoveries", stats.hypothesis_recoveries},
                    {"relocalisations", stats.relocalisations},
                    {"reinitialisations", stats.reinitialisations},
+                   {"keyframe_reuses", stats.keyframe_reuses},
                    {"keyframe_depth_failures", stats.keyframe_depth_failures},
                    {"refined_frames", stats.refined_frames},
                    {"refined_pixels", stats.refined_pixels}};

@@ -83,6 +83,7 @@ std::vector<std::pair<std::string, Field>> fields(SystemConfig& c) {
       {"keyframes.max_rotation_deg", &c.keyframes.max_rotation_deg},
       {"keyframes.min_overlap", &c.keyframes.min_overlap},
       {"keyframes.max_residual_growth", &c.keyframes.max_residual_growth},
+      {"keyframes.reuse_within", &c.keyframes.reuse_within},
       {"keyframes.max_pending_frames", &o.max_pending_frames},
       // Direct tracking (tracking/direct_tracker.h) and its points (tracking/reference_frame.h).
       {"tracker.huber_k", &t.huber_k},

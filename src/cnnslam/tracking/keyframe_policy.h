@@ -15,6 +15,13 @@ struct KeyframePolicy {
   // typical one (the tracker fails at its max_residual_ratio, 1.8). With approximate (CNN) depth the residual
   // grows with the distance from the key-frame long before the pose criteria fire.
   double max_residual_growth = 1.4;
+  // Where a new key-frame is due but an existing one lies within this share of the translation and rotation
+  // limits of the current pose, the frame is tracked against that one, and it becomes the active key-frame
+  // again if it passes every criterion above (0: always a new key-frame). A camera that keeps to a mapped
+  // place then adds no key-frames: the map grows with the space seen, not with time, and tracking against
+  // the old key-frame takes the odometry back into its frame. Half: the reused key-frame lies nearer than
+  // the spacing of new ones, so the next criterion does not fire at once.
+  double reuse_within = 0.5;
 
   // Which of the criteria asks for a new key-frame; nullptr when none does.
   const char* reason(const geometry::SE3& T_cur_kf, double mean_depth_m, double overlap, double residual_rms = 0,
