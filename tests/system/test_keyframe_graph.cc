@@ -421,6 +421,6 @@ TEST(KeyframeGraph, AReusedKeyframeIsAnEdgeThatRemovesDrift) {
   }
   graph.finish();
   EXPECT_EQ(graph.stats().reuse_edges, 1);
-  const geometry::Sim3& last = graph.keyframePoses().at(n - 1);
+  const geometry::Sim3 last = graph.keyframePoses().at(n - 1);
   EXPECT_LT(angleDeg(last.so3() * truth_last.so3().inverse()), 0.3 * rotation_before) << "before " << rotation_before;
 }

@@ -130,9 +130,11 @@ bool Odometry::completeKeyframe(const data::Frame& frame, const cv::Mat& image_p
                                 const NewKeyframe& how) {
   cv::Mat depth, var;
   KeyframeDepthRequest request{frame, undistorter_, image_proc, T_w_c, nullptr, nullptr, geometry::SE3()};
+  cv::Mat previous_var;
   if (how.depth_reference) {
+    previous_var = depthVariance(*how.depth_reference);
     request.previous_depth_m = &how.depth_reference->depth_m;
-    request.previous_var_m2 = &how.depth_reference->depth_var_m2;
+    request.previous_var_m2 = &previous_var;
     request.T_w_previous = how.depth_reference->T_w_kf;
   }
   if (!depth_source_.complete(request, std::move(prediction), depth, var)) {
@@ -237,14 +239,29 @@ bool Odometry::reuseKeyframe(const geometry::SE3& T_w_c, double typical_rms, int
 }
 
 void Odometry::retire(Keyframe& kf) {
-  // Tracking needs its reference points, relocalisation its pose and depth; the rest was reported.
+  // Tracking needs its reference points, relocalisation and reuse its pose and depth (the variance for the
+  // depth of the key-frames made from it: eq. 7-9, where half floats' 0.05% in sigma is far below its own
+  // uncertainty); the rest was reported.
   kf.pyramid.reset();
   kf.image_bgr.release();
   kf.gray8_detail.release();
   kf.network_depth_m.release();
+  if (!kf.depth_var_m2.empty()) {
+    cv::Mat sigma;
+    cv::sqrt(cv::max(kf.depth_var_m2, 0.0f), sigma);
+    sigma.convertTo(kf.depth_sigma_f16, CV_16F);
+    kf.depth_var_m2.release();
+  }
 }
 
-void Odometry::reportKeyframe(const Keyframe& kf, bool final) {
+cv::Mat Odometry::depthVariance(const Keyframe& kf) {
+  if (!kf.depth_var_m2.empty() || kf.depth_sigma_f16.empty()) return kf.depth_var_m2;
+  cv::Mat sigma;
+  kf.depth_sigma_f16.convertTo(sigma, CV_32F);
+  return sigma.mul(sigma);
+}
+
+void Odometry::reportKeyframe(Keyframe& kf, bool final) {
   publish::KeyframeReport report;
   report.id = kf.id;
   report.parent_id = kf.parent_id;
@@ -253,9 +270,16 @@ void Odometry::reportKeyframe(const Keyframe& kf, bool final) {
   report.frame_index = kf.frame_index;
   report.timestamp_s = kf.timestamp_s;
   report.T_w_kf = kf.T_w_kf;
-  // Copies: the sink may keep them while the key-frame's own maps go on being refined.
-  report.depth_m = kf.depth_m.clone();
-  report.depth_var_m2 = kf.depth_var_m2.clone();
+  // Final: the maps themselves, which the sinks keep and refineKeyframe copies before it changes them again
+  // (one buffer for the run's every stage). Else copies: the active key-frame's maps are refined at once.
+  if (final) {
+    report.depth_m = kf.depth_m;
+    report.depth_var_m2 = kf.depth_var_m2;
+    kf.maps_shared = true;
+  } else {
+    report.depth_m = kf.depth_m.clone();
+    report.depth_var_m2 = kf.depth_var_m2.clone();
+  }
   report.network_depth_m = kf.network_depth_m;
   report.image_bgr = kf.image_bgr;
   report.gray8_detail = kf.gray8_detail;
@@ -283,6 +307,11 @@ void Odometry::refineKeyframe(const geometry::SE3& T_cur_kf) {
       depth::epipolarStereo(kf.pyramid->level(0).intensity, kf.depth_m, kf.depth_var_m2, current_->level(0).intensity,
                             undistorter_.output(), T_cur_kf, st, stereo_depth_, stereo_var_);
   if (!r.baseline_ok || r.estimated == 0) return;  // pure rotation: the key-frame keeps its depth
+  if (kf.maps_shared) {  // the sinks' copy of its last report stays as it was
+    kf.depth_m = kf.depth_m.clone();
+    kf.depth_var_m2 = kf.depth_var_m2.clone();
+    kf.maps_shared = false;
+  }
   // Eq. 10-11.
   depth::fuseDepth(kf.depth_m, kf.depth_var_m2, stereo_depth_, stereo_var_);
   ++stats_.refined_frames;

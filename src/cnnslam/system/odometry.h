@@ -179,7 +179,11 @@ class Odometry {
     publish::ParentLink link = publish::ParentLink::Tracked;
     int frame_index = 0;
     geometry::SE3 T_w_kf;
-    cv::Mat depth_m, depth_var_m2;  // processing resolution
+    cv::Mat depth_m, depth_var_m2;  // processing resolution; a retired key-frame's variance is in depth_sigma_f16
+    // depth_m and depth_var_m2 are the buffers of the last final report, which the sinks keep: copied before
+    // they are refined again, shared (not copied) until then.
+    bool maps_shared = false;
+    cv::Mat depth_sigma_f16;  // retired: the depth's sigma in half floats (a quarter of the variance's bytes)
     std::unique_ptr<image::Pyramid> pyramid;
     tracking::ReferenceFrame reference;
     int refinements_since_rebuild = 0;
@@ -230,7 +234,9 @@ class Odometry {
   // Makes the pending key-frame active if its depth is ready (or waits for it); true when one was made.
   bool completePending(bool wait);
   void refineKeyframe(const geometry::SE3& T_cur_kf);
-  void reportKeyframe(const Keyframe& kf, bool final);
+  void reportKeyframe(Keyframe& kf, bool final);
+  // The key-frame's depth variance (from its half-float sigma where it was retired).
+  static cv::Mat depthVariance(const Keyframe& kf);
 
   OdometrySettings settings_;
   camera::Undistorter undistorter_;
