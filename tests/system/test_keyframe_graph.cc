@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 
 #include "cnnslam/system/keyframe_graph.h"
 #include "cnnslam/util/error.h"
@@ -42,8 +43,10 @@ publish::KeyframeReport report(const test::Orbit& orbit, const std::vector<geome
   return r;
 }
 
-// Feeds the key-frames as the odometry reports them: made, one frame tracked at its pose, final.
-void feed(system::KeyframeGraph& graph, const test::Orbit& orbit, const std::vector<geometry::SE3>& poses) {
+// Feeds the key-frames as the odometry reports them: made, one frame tracked at its pose, final; then
+// `after(i, frame)`, where given, before the next key-frame.
+void feed(system::KeyframeGraph& graph, const test::Orbit& orbit, const std::vector<geometry::SE3>& poses,
+          const std::function<void(int, const publish::FrameReport&)>& after = {}) {
   for (int i = 0; i < static_cast<int>(poses.size()); ++i) {
     graph.onKeyframe(report(orbit, poses, i, false));
     publish::FrameReport f;
@@ -54,6 +57,7 @@ void feed(system::KeyframeGraph& graph, const test::Orbit& orbit, const std::vec
     f.keyframe_id = i;
     graph.onFrame(f);
     graph.onKeyframe(report(orbit, poses, i, true));
+    if (after) after(i, f);
   }
   graph.finish();
 }
@@ -399,17 +403,8 @@ TEST(KeyframeGraph, AReusedKeyframeIsAnEdgeThatRemovesDrift) {
   settings.bundle_window = 0;
   system::KeyframeGraph graph(orbit().camera, 4, tracking::TrackerSettings{}, tracking::SelectionSettings{}, settings);
   const int n = static_cast<int>(odometry.size());
-  for (int i = 0; i < n; ++i) {
-    graph.onKeyframe(report(orbit(), odometry, i, false));
-    publish::FrameReport f;
-    f.index = i;
-    f.timestamp_s = i;
-    f.T_w_c = odometry[static_cast<std::size_t>(i)];
-    f.tracked = true;
-    f.keyframe_id = i;
-    graph.onFrame(f);
-    graph.onKeyframe(report(orbit(), odometry, i, true));
-    if (i != n - 2) continue;
+  feed(graph, orbit(), odometry, [&](int i, const publish::FrameReport& f) {
+    if (i != n - 2) return;
     // A frame at key-frame n-2's pose, tracked against key-frame 0 as well (exactly, here).
     publish::FrameReport reuse = f;
     reuse.timestamp_s = i + 0.5;
@@ -418,8 +413,7 @@ TEST(KeyframeGraph, AReusedKeyframeIsAnEdgeThatRemovesDrift) {
     reuse.T_from_c = geometry::SE3();
     reuse.T_w_c = odometry[0] * (orbit().views[0].T_w_c.inverse() * orbit().views[static_cast<std::size_t>(i)].T_w_c);
     graph.onFrame(reuse);
-  }
-  graph.finish();
+  });
   EXPECT_EQ(graph.stats().reuse_edges, 1);
   const geometry::Sim3 last = graph.keyframePoses().at(n - 1);
   EXPECT_LT(angleDeg(last.so3() * truth_last.so3().inverse()), 0.3 * rotation_before) << "before " << rotation_before;

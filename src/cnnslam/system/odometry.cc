@@ -173,11 +173,15 @@ bool Odometry::completeKeyframe(const data::Frame& frame, const cv::Mat& image_p
   return true;
 }
 
-void Odometry::demoteActive() {
-  if (!active_) return;
+void Odometry::reportLeft(Keyframe& kf) {
   // One without its pyramid (a retired or loaded key-frame made active again) was not refined since its last
   // report: its depth is what the sinks have.
-  if (active_->pyramid) reportKeyframe(*active_, true);
+  if (kf.pyramid) reportKeyframe(kf, true);
+}
+
+void Odometry::demoteActive() {
+  if (!active_) return;
+  reportLeft(*active_);
   recent_.push_front(active_);
   while (static_cast<int>(recent_.size()) > settings_.recovery_keyframes) {
     retire(*recent_.back());
@@ -288,7 +292,7 @@ void Odometry::reportKeyframe(Keyframe& kf, bool final) {
 
 void Odometry::finish() {
   completePending(true);
-  if (active_ && active_->pyramid) reportKeyframe(*active_, true);  // else unchanged since its last report
+  if (active_) reportLeft(*active_);
 }
 
 Odometry::~Odometry() {
@@ -485,7 +489,7 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
       if (r.ok) {
         spdlog::debug("frame {}: recovered against key-frame {}", frame.index, kf->id);
         // The failed key-frame stays available for later recoveries, in the recovered one's place.
-        if (active_->pyramid) reportKeyframe(*active_, true);
+        reportLeft(*active_);
         *it = active_;
         active_ = kf;
         result = r;

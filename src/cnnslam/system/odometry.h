@@ -235,6 +235,9 @@ class Odometry {
   bool completePending(bool wait);
   void refineKeyframe(const geometry::SE3& T_cur_kf);
   void reportKeyframe(Keyframe& kf, bool final);
+  // The final report of a key-frame that stops being active (or of the active one at the end), where its
+  // depth can have changed since its last one.
+  void reportLeft(Keyframe& kf);
   // The key-frame's depth variance (from its half-float sigma where it was retired).
   static cv::Mat depthVariance(const Keyframe& kf);
 
