@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# ThreadSanitizer run of what starts threads of its own: the asynchronous sink, the key-frame graph's worker,
-# the background key-frame depth and the asynchronous predictor (their tests), and one whole `run --async`
+# ThreadSanitizer run of what starts threads of its own: the background-stage worker (util::Worker), the
+# asynchronous sink and the key-frame graph built on it, the background key-frame depth (their tests), and one whole `run --async`
 # with every thread (network in the background, pose-graph worker, output writers). The slowest tests
 # (seconds each, a minute under TSan) are left to the whole run, which goes through the same code.
 #   bash scripts/tsan.sh [BUILD_DIR]   (default build-tsan/; needs scripts/setup.sh's packages)
@@ -10,12 +10,12 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build-tsan}
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCNNSLAM_TSAN=ON -DCNNSLAM_BUILD_BENCH=OFF > /dev/null
-cmake --build "$build" -j"$(nproc)" --target test_publish test_system test_cnn cnnslam_cli | tail -1
+cmake --build "$build" -j"$(nproc)" --target test_util test_publish test_system cnnslam_cli | tail -1
 # Open3D (the mesh, at the end of a run) parallelises with OpenMP, whose runtime TSan does not see into.
 export OMP_NUM_THREADS=1
 export TSAN_OPTIONS="halt_on_error=1 exitcode=66 suppressions=$PWD/.ci/tsan.supp"
 "$build/tests/publish/test_publish"
-"$build/tests/cnn/test_cnn" --gtest_filter='AsyncPredictor.*'
+"$build/tests/util/test_util" --gtest_filter='Worker.*'
 "$build/tests/system/test_system" \
   --gtest_filter='KeyframeGraph.*:Monocular.DestroyedWithAPredictionRunning-KeyframeGraph.LoopClosureRemovesDrift:KeyframeGraph.FeatureRotationsRemoveMostOfARotationDrift:KeyframeGraph.BundleAdjustmentRemovesMostOfADriftInRotationAndDirectionOfTravel'
 work=$(mktemp -d /tmp/cnnslam_tsan.XXXXXX)

@@ -1,5 +1,5 @@
 cnnslam_test(test_cnn
-  SOURCES test_model_card.cc test_depth_predictor.cc test_simulated_depth.cc test_segmenter.cc test_async_predictor.cc
+  SOURCES test_model_card.cc test_depth_predictor.cc test_simulated_depth.cc test_segmenter.cc
   DEPS cnnslam_cnn cnnslam_io cnnslam_eval)
 if(TARGET test_cnn)
   target_compile_definitions(test_cnn PRIVATE CNNSLAM_MODELS_DIR="${PROJECT_SOURCE_DIR}/models")

@@ -1,3 +1,3 @@
 cnnslam_module(cnn
-  SOURCES model_card.cc model_fetch.cc onnx_network.cc depth_predictor.cc segmenter.cc simulated_depth.cc async_predictor.cc
+  SOURCES model_card.cc model_fetch.cc onnx_network.cc depth_predictor.cc segmenter.cc simulated_depth.cc
   DEPS cnnslam_camera cnnslam_util ${OpenCV_LIBS} yaml-cpp Threads::Threads)

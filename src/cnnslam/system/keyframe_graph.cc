@@ -73,8 +73,7 @@ KeyframeGraph::KeyframeGraph(const camera::PinholeCamera& camera, int pyramid_le
       }()),
       selection_(selection),
       settings_(settings),
-      loops_(settings.loop),
-      worker_() {
+      loops_(settings.loop) {
   // Checked before the worker starts: a bad setting is an error here, not a hang or a crash later.
   if (settings_.queue_capacity < 1) throw Error("key-frame graph: queue_capacity must be at least 1");
   if (settings_.view_candidates < 0) throw Error("key-frame graph: view_candidates must not be negative");
@@ -83,22 +82,15 @@ KeyframeGraph::KeyframeGraph(const camera::PinholeCamera& camera, int pyramid_le
   if (!(settings_.feature_sigma_rotation > 0 && settings_.rotation_edge_sigma_loose > 0))
     throw Error("key-frame graph: feature_sigma_rotation and rotation_edge_sigma_loose must be positive");
   if (levels_ < 1) throw Error("key-frame graph: pyramid_levels must be at least 1");
-  worker_ = std::thread([this] { run(); });
+  worker_.emplace("key-frame graph", settings_.queue_capacity, [this](publish::KeyframeReport& r) { work(r); });
 }
 
-KeyframeGraph::~KeyframeGraph() {
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    stop_ = true;
-  }
-  wake_.notify_all();
-  if (worker_.joinable()) worker_.join();
-}
+KeyframeGraph::~KeyframeGraph() { worker_.reset(); }  // what is queued is still processed
 
 void KeyframeGraph::loadMap(const std::vector<MapKeyframe>& keyframes) {
-  std::unique_lock<std::mutex> lock(mutex_);
-  // The worker is idle before the first key-frame; it must stay so while the nodes go in.
-  done_.wait(lock, [&] { return queue_.empty() && !busy_; });
+  // The worker is idle before the first key-frame, and stays so while the nodes go in: only this (the frame)
+  // thread queues key-frames.
+  worker_->waitIdle();
   for (const MapKeyframe& m : keyframes) {
     auto node = std::make_unique<Node>();
     node->id = m.id;
@@ -187,53 +179,27 @@ int KeyframeGraph::addReuseEdges() {
 void KeyframeGraph::onKeyframe(const publish::KeyframeReport& r) {
   odometry_poses_.emplace(r.id, r.T_w_kf);
   if (!r.final || r.depth_m.empty() || r.image_bgr.empty()) return;
-  std::unique_lock<std::mutex> lock(mutex_);
-  if (!error_.empty() || stop_) return;
-  // Bounded: a worker that falls behind slows the frames down rather than growing without end.
-  done_.wait(lock, [&] { return static_cast<int>(queue_.size()) < settings_.queue_capacity || !error_.empty(); });
-  if (!error_.empty()) return;  // the worker failed: finish() reports it
-  queue_.push_back(r);  // the maps are the odometry's copies (or no longer written): shared, not copied again
-  lock.unlock();
-  wake_.notify_one();
+  // Bounded: a worker that falls behind slows the frames down rather than growing without end. Refused once
+  // the worker has failed (finish() reports it). The maps are the odometry's copies (or no longer written):
+  // shared, not copied again.
+  worker_->push(r);
 }
 
-void KeyframeGraph::finish() {
-  std::unique_lock<std::mutex> lock(mutex_);
-  done_.wait(lock, [&] { return (queue_.empty() && !busy_) || !error_.empty(); });
-  if (!error_.empty()) throw Error("key-frame graph: " + error_);
-}
+void KeyframeGraph::finish() { worker_->flush(); }
 
-void KeyframeGraph::run() {
-  for (;;) {
-    publish::KeyframeReport r;
-    {
-      std::unique_lock<std::mutex> lock(mutex_);
-      wake_.wait(lock, [&] { return stop_ || !queue_.empty(); });
-      if (queue_.empty()) return;  // stopping with nothing left
-      r = std::move(queue_.front());
-      queue_.pop_front();
-      busy_ = true;
-    }
-    std::string failure;
-    const auto t0 = std::chrono::steady_clock::now();
-    try {
-      process(r);
-    } catch (const std::exception& e) {
-      failure = "key-frame " + std::to_string(r.id) + ": " + e.what();
-    } catch (...) {
-      failure = "key-frame " + std::to_string(r.id) + ": unknown exception";
-    }
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      stats_.work_s += seconds(t0);
-      busy_ = false;
-      if (!failure.empty() && error_.empty()) {
-        error_ = failure;  // the first failure is the one reported
-        queue_.clear();
-      }
-    }
-    done_.notify_all();
+void KeyframeGraph::work(publish::KeyframeReport& r) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::string failure;
+  try {
+    process(r);
+  } catch (const std::exception& e) {
+    failure = e.what();
   }
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stats_.work_s += seconds(t0);
+  }
+  if (!failure.empty()) throw Error("key-frame " + std::to_string(r.id) + ": " + failure);
 }
 
 const image::Pyramid& KeyframeGraph::pyramidOf(const Node& node) const {

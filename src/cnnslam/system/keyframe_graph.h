@@ -14,14 +14,11 @@
 // The odometry is not disturbed: each frame keeps its pose relative to the key-frame it was tracked against
 // and is re-placed with it (trajectory()). The key-frame work runs on a thread of its own, fed through a
 // bounded queue in the order the key-frames come, so its results do not depend on timing.
-#include <condition_variable>
-#include <deque>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "cnnslam/camera/pinhole_camera.h"
@@ -36,6 +33,7 @@
 #include "cnnslam/system/map_file.h"
 #include "cnnslam/tracking/direct_tracker.h"
 #include "cnnslam/tracking/reference_frame.h"
+#include "cnnslam/util/worker.h"
 
 namespace cnnslam::system {
 
@@ -181,7 +179,7 @@ class KeyframeGraph : public publish::OutputSink {
     int keyframe_id = -1;
     geometry::SE3 T_kf_c, T_w_c_odometry;
   };
-  void run();
+  void work(publish::KeyframeReport& r);  // the worker's job: process() timed, its failure named by the key-frame
   void process(const publish::KeyframeReport& r);
   // Checks a node's image and depth against the processing camera, builds its pyramid and tracking
   // reference, and extracts its features (on `gray8_detail` where given, else its image). Throws
@@ -246,11 +244,7 @@ class KeyframeGraph : public publish::OutputSink {
   std::map<std::pair<int, int>, std::vector<std::pair<int, int>>> pair_inliers_;
   std::map<int, std::optional<loop::FeatureMatches>> matches_;  // the key-frame in process()'s, by older id
 
-  mutable std::mutex mutex_;  // guards the queue, stats_, error_, busy_, stop_
-  std::condition_variable wake_, done_;
-  std::deque<publish::KeyframeReport> queue_;
-  bool busy_ = false, stop_ = false;
-  std::string error_;
+  mutable std::mutex mutex_;  // guards stats_, latest_poses_, reuse_edges_
   KeyframeGraphStats stats_;
   publish::KeyframePosesReport latest_poses_;  // after the latest optimisation (guarded by mutex_)
   struct ReuseEdge {
@@ -258,7 +252,9 @@ class KeyframeGraph : public publish::OutputSink {
     geometry::SE3 T_from_to;
   };
   std::vector<ReuseEdge> reuse_edges_;  // from the frame thread to the worker (guarded by mutex_)
-  std::thread worker_;
+  // The key-frames' queue and thread. Last: started once everything it uses exists, and stopped (after what
+  // is queued) before any of it goes.
+  std::optional<util::Worker<publish::KeyframeReport>> worker_;
 };
 
 }  // namespace cnnslam::system
