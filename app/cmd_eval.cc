@@ -2,27 +2,21 @@
 // tools give (TUM's evaluate_ate.py / evaluate_rpe.py, evo), a table on stdout and optional JSON / SVG; and a
 // run's global model against the surface the dataset's depth images give (`eval surface`).
 #include <algorithm>
-#include <cctype>
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
-#include <map>
-#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "cnnslam/eval/ate.h"
+#include "cnnslam/eval/depth_files.h"
 #include "cnnslam/eval/depth_metrics.h"
 #include "cnnslam/eval/plot_svg.h"
 #include "cnnslam/eval/report.h"
 #include "cnnslam/eval/rpe.h"
-#include "cnnslam/eval/surface_metrics.h"
-#include "cnnslam/io/frame_source.h"
-#include "cnnslam/io/image_io.h"
 #include "cnnslam/io/trajectory_tum.h"
-#include "cnnslam/map/model_ply.h"
+#include "cnnslam/system/run_evaluation.h"
 #include "cnnslam/util/atomic_file.h"
 #include "cnnslam/util/error.h"
 #include "commands.h"
@@ -118,54 +112,6 @@ struct DepthArgs {
   bool median_scale = false, per_frame = false;
 };
 
-bool isDepthFile(const fs::path& p) {
-  std::string ext = p.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-  return ext == ".png" || ext == ".tif" || ext == ".tiff" || ext == ".exr";
-}
-
-std::vector<fs::path> depthFilesIn(const std::string& dir) {
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec)) throw Error(fs::path(dir), "depth folder does not exist");
-  std::vector<fs::path> files;
-  for (const auto& entry : fs::directory_iterator(dir))
-    if (entry.is_regular_file() && isDepthFile(entry.path())) files.push_back(entry.path());
-  std::sort(files.begin(), files.end());
-  return files;
-}
-
-// "frame-000012" for "frame-000012.depth.png": estimates are often named without the dataset's infix.
-std::string baseKey(const fs::path& p) {
-  const std::string name = p.filename().string();
-  return name.substr(0, name.find('.'));
-}
-
-// Pairs each estimate with the ground truth of the same stem, else of the same base name when that is unique.
-std::vector<std::pair<fs::path, fs::path>> matchDepthFolders(const std::string& gt_dir, const std::string& est_dir) {
-  const auto gt_files = depthFilesIn(gt_dir);
-  const auto est_files = depthFilesIn(est_dir);
-  if (est_files.empty()) throw Error(fs::path(est_dir), "no depth images (.png, .tif, .tiff, .exr) in folder");
-  std::map<std::string, fs::path> by_stem;
-  std::map<std::string, std::vector<fs::path>> by_base;
-  for (const auto& g : gt_files) {
-    by_stem[g.stem().string()] = g;
-    by_base[baseKey(g)].push_back(g);
-  }
-  std::vector<std::pair<fs::path, fs::path>> pairs;
-  for (const auto& e : est_files) {
-    if (auto it = by_stem.find(e.stem().string()); it != by_stem.end()) {
-      pairs.emplace_back(it->second, e);
-      continue;
-    }
-    auto it = by_base.find(baseKey(e));
-    if (it == by_base.end()) throw Error(e, "no ground-truth depth image of the same name in " + gt_dir);
-    if (it->second.size() > 1)
-      throw Error(e, "several ground-truth depth images in " + gt_dir + " match this name; name it exactly as one");
-    pairs.emplace_back(it->second.front(), e);
-  }
-  return pairs;
-}
-
 void runDepth(const DepthArgs& a) {
   checkOutputPath(a.json);
   const bool folders = !a.gt_dir.empty() || !a.est_dir.empty();
@@ -175,28 +121,15 @@ void runDepth(const DepthArgs& a) {
   if (files && (a.gt.empty() || a.est.empty())) throw Error("eval depth: give both --gt and --est");
   if (!(a.gt_scale > 0) || !(a.est_scale > 0)) throw Error("eval depth: depth scales must be positive");
 
-  const std::vector<std::pair<fs::path, fs::path>> pairs =
-      folders ? matchDepthFolders(a.gt_dir, a.est_dir) : std::vector<std::pair<fs::path, fs::path>>{{a.gt, a.est}};
+  const std::vector<eval::DepthFilePair> pairs =
+      folders ? eval::matchDepthFolders(a.gt_dir, a.est_dir) : std::vector<eval::DepthFilePair>{{a.gt, a.est}};
   eval::DepthMetricsOptions o;
   o.relative_threshold = a.threshold;
   o.median_scale = a.median_scale;
-
-  eval::DepthMetricsAccumulator acc;
-  std::vector<std::pair<std::string, eval::DepthMetrics>> rows;
-  nlohmann::json frames = nlohmann::json::array();
-  for (const auto& [gt_path, est_path] : pairs) {
-    const cv::Mat gt = io::readDepthImage(gt_path, a.gt_scale);
-    const cv::Mat est = io::readDepthImage(est_path, a.est_scale);
-    const eval::DepthMetrics m = eval::computeDepthMetrics(est, gt, o);
-    if (m.valid_gt_pixels == 0) std::cerr << "warning: " << gt_path.string() << ": no valid ground-truth depth\n";
-    acc.add(m);
-    rows.emplace_back(est_path.filename().string(), m);
-    nlohmann::json f = m.toJson();
-    f["gt"] = gt_path.string();
-    f["est"] = est_path.string();
-    frames.push_back(std::move(f));
-  }
-
+  eval::DepthFileEvaluation ev = eval::evaluateDepthFiles(pairs, o, a.gt_scale, a.est_scale);
+  for (const std::string& w : ev.warnings) std::cerr << "warning: " << w << "\n";
+  const auto& rows = ev.rows;
+  const eval::DepthMetricsAccumulator& acc = ev.total;
   if (!folders || a.per_frame) std::cout << eval::formatDepthTable(rows);
   if (folders) {
     const eval::DepthMetrics& t = acc.total();
@@ -208,7 +141,7 @@ void runDepth(const DepthArgs& a) {
     std::fflush(stdout);
   }
   nlohmann::json j = {{"metric", "depth"},      {"relative_threshold", a.threshold}, {"median_scale", a.median_scale},
-                      {"gt_scale", a.gt_scale}, {"est_scale", a.est_scale},          {"frames", std::move(frames)},
+                      {"gt_scale", a.gt_scale}, {"est_scale", a.est_scale},          {"frames", std::move(ev.frames)},
                       {"summary", acc.toJson()}};
   writeJson(a.json, j);
 }
@@ -221,87 +154,27 @@ struct SurfaceArgs {
   double model_voxel_m = 0;  // > 0: the model voxel-downsampled (in the ground-truth frame) before comparing
 };
 
-double secondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
 void runSurface(const SurfaceArgs& a) {
   checkOutputPath(a.json);
   const fs::path run(a.run);
   std::error_code ec;
   if (!fs::is_directory(run, ec)) throw Error(run, "run folder does not exist");
-  const fs::path model_path = a.model.empty() ? run / "map.ply" : fs::path(a.model);
-  const fs::path trajectory_path = a.trajectory.empty() ? run / "trajectory.txt" : fs::path(a.trajectory);
-  const eval::Alignment alignment = eval::parseAlignment(a.align);
-  const auto start = std::chrono::steady_clock::now();
-
-  // Inputs first (cheap), so that a missing file is reported before the reference is built.
-  const std::vector<map::ModelPoint> model = map::readModelPly(model_path);
-  if (model.empty()) throw Error(model_path, "the model has no points");
-  const data::Trajectory est = io::readTrajectoryTum(trajectory_path);
-  if (est.empty()) throw Error(trajectory_path, "the trajectory has no poses");
-  io::DatasetOptions dataset_options;
-  if (!a.calib.empty()) dataset_options.camera_yaml = a.calib;
-  const std::unique_ptr<io::Dataset> dataset = io::openDataset(a.dataset, dataset_options);
-  if (!dataset->hasGroundTruth()) throw Error(fs::path(a.dataset), "the dataset has no ground-truth poses");
-  const data::Trajectory gt = dataset->groundTruth();
-  const eval::AteResult ate =
-      eval::computeAte(gt, est, {alignment, a.max_dt_s}, a.dataset + " (ground truth)", trajectory_path.string());
-
-  std::vector<Eigen::Vector3f> points;
-  points.reserve(model.size());
-  for (const auto& p : model) points.push_back(p.position_w);
-  points = eval::transformPoints(points, ate.transform);
-  // Models of other densities compared by the surface they cover, not by how many points each puts there.
-  if (a.model_voxel_m > 0) points = eval::voxelDownsample(points, a.model_voxel_m);
-  const double read_s = secondsSince(start);
-
-  // The reference over the run's time span only (a run of the first N frames is not incomplete for the rest).
-  const auto reference_start = std::chrono::steady_clock::now();
-  eval::SurfaceReferenceSettings rs;
-  rs.frame_stride = a.stride;
-  rs.voxel_m = a.voxel_m;
-  rs.max_depth_m = a.max_depth_m;
-  rs.from_s = est.front().timestamp_s - a.max_dt_s;
-  rs.to_s = est.back().timestamp_s + a.max_dt_s;
-  const eval::SurfaceReference reference = eval::buildSurfaceReference(*dataset, rs, a.dataset);
-  const double reference_s = secondsSince(reference_start);
-
-  eval::SurfaceMetricsOptions mo;
-  mo.search_cap_m = a.cap_m;
-  const eval::SurfaceMetrics m =
-      eval::compareToSurface(points, reference.points_w, mo, model_path.string(), "reference surface");
-
-  std::printf("model %s: %zu points, into the ground-truth frame by the %s alignment of %s (%zu poses matched): "
-              "scale %.4f, ATE rmse %.4f m\n",
-              model_path.string().c_str(), points.size(), eval::toString(alignment).c_str(),
-              trajectory_path.string().c_str(), ate.num_matched, ate.transform.scale, ate.error_m.rmse);
-  std::printf("reference: %zu points (%.0f mm voxels) from the depth of %zu frames (every %d, depth %.1f-%.1f m",
-              reference.points_w.size(), 1000 * rs.voxel_m, reference.frames_used, rs.frame_stride, rs.min_depth_m,
-              rs.max_depth_m);
-  if (reference.frames_without_pose > 0) std::printf("; %zu without a pose left out", reference.frames_without_pose);
-  std::printf(")\n%s", eval::formatSurfaceTable(m).c_str());
-  const double total_s = secondsSince(start);
-  std::printf("time: %.2f s (inputs and alignment %.2f s, reference %.2f s, nearest neighbours %.2f s)\n", total_s,
-              read_s, reference_s, m.seconds);
+  system::SurfaceEvaluationSettings s;
+  s.dataset = a.dataset;
+  if (!a.calib.empty()) s.calib = a.calib;
+  s.model = a.model.empty() ? run / "map.ply" : fs::path(a.model);
+  s.trajectory = a.trajectory.empty() ? run / "trajectory.txt" : fs::path(a.trajectory);
+  s.alignment = eval::parseAlignment(a.align);
+  s.stride = a.stride;
+  s.voxel_m = a.voxel_m;
+  s.max_depth_m = a.max_depth_m;
+  s.cap_m = a.cap_m;
+  s.max_dt_s = a.max_dt_s;
+  s.model_voxel_m = a.model_voxel_m;
+  const system::SurfaceEvaluation ev = system::evaluateSurface(s);
+  std::printf("%s", ev.printed.c_str());
   std::fflush(stdout);
-
-  nlohmann::json alignment_json = ate.transform.toJson();
-  alignment_json["alignment"] = eval::toString(alignment);
-  alignment_json["num_matched"] = ate.num_matched;
-  alignment_json["ate_rmse_m"] = ate.error_m.rmse;
-  nlohmann::json reference_json = reference.toJson();
-  reference_json["seconds"] = reference_s;
-  nlohmann::json j = {{"metric", "surface"},
-                      {"dataset", a.dataset},
-                      {"model_file", model_path.string()},
-                      {"model_voxel_m", a.model_voxel_m},
-                      {"trajectory", trajectory_path.string()},
-                      {"alignment", alignment_json},
-                      {"reference", reference_json},
-                      {"model", m.toJson()},
-                      {"seconds", total_s}};
-  writeJson(a.json, j);
+  writeJson(a.json, ev.json);
 }
 
 }  // namespace

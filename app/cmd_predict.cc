@@ -4,13 +4,9 @@
 
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <opencv2/imgproc.hpp>
 #include <optional>
-#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -18,6 +14,7 @@
 #include "cnnslam/cnn/depth_predictor.h"
 #include "cnnslam/cnn/segmenter.h"
 #include "cnnslam/eval/depth_metrics.h"
+#include "cnnslam/image/depth_colour.h"
 #include "cnnslam/io/frame_source.h"
 #include "cnnslam/io/image_io.h"
 #include "cnnslam/util/atomic_file.h"
@@ -40,34 +37,6 @@ struct PredictArgs {
   int threads = 2;
   std::string out;
 };
-
-
-// Depth as a colour image: near blue, far red, over the frame's 2nd to 98th percentile (a few outlier pixels
-// would otherwise squeeze the colours); invalid black.
-cv::Mat colourDepth(const cv::Mat& depth) {
-  const cv::Mat valid = depth > 0;
-  std::vector<float> values;
-  values.reserve(depth.total());
-  for (auto it = depth.begin<float>(); it != depth.end<float>(); ++it)
-    if (*it > 0) values.push_back(*it);
-  double lo = 0, hi = 1;
-  if (!values.empty()) {
-    auto at = [&](double q) {
-      auto k = values.begin() + static_cast<std::ptrdiff_t>(q * (values.size() - 1));
-      std::nth_element(values.begin(), k, values.end());
-      return static_cast<double>(*k);
-    };
-    lo = at(0.02);
-    hi = at(0.98);
-  }
-  if (hi <= lo) hi = lo + 1;
-  cv::Mat d8;
-  depth.convertTo(d8, CV_8U, 255.0 / (hi - lo), -255.0 * lo / (hi - lo));  // saturates outside the range
-  cv::Mat colour;
-  cv::applyColorMap(d8, colour, cv::COLORMAP_TURBO);
-  colour.setTo(cv::Scalar(0, 0, 0), ~valid);
-  return colour;
-}
 
 void printRow(const char* name, const eval::DepthMetricsAccumulator& a) {
   std::printf("%-22s %6zu %10.1f%% %9.1f%% %9.3f %9.3f\n", name, a.frames(), 100 * a.meanCorrectShare(),
@@ -142,7 +111,7 @@ void runPredict(const PredictArgs& a) {
     }
     const cnn::DepthPrediction p = depth_net.predict(frame.image_bgr, cam);
     io::writeDepthPng(out / (stem + ".depth.png"), p.depth_m, 5000.0);
-    util::writeImageAtomic(out / (stem + ".depth_color.png"), colourDepth(p.depth_m));
+    util::writeImageAtomic(out / (stem + ".depth_color.png"), image::colourDepth(p.depth_m));
     nlohmann::json fj{{"frame", stem}};
     if (segmenter) {
       const cnn::Segmentation s = segmenter->segment(frame.image_bgr);

@@ -1,1 +1,1 @@
-cnnslam_module(image SOURCES pyramid.cc DEPS cnnslam_util ${OpenCV_LIBS})
+cnnslam_module(image SOURCES pyramid.cc depth_colour.cc DEPS cnnslam_util ${OpenCV_LIBS})

@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "cnnslam/eval/depth_metrics.h"
+#include "cnnslam/image/depth_colour.h"
 #include "cnnslam/io/image_io.h"
 #include "cnnslam/util/atomic_file.h"
 
@@ -24,28 +25,6 @@ fs::path keyframeBase(const fs::path& dir, int id) {
   return dir / stem;
 }
 
-// Turbo colours over the 2nd..98th percentile of the valid depths; unknown pixels black.
-cv::Mat colourDepth(const cv::Mat& depth) {
-  std::vector<float> v;
-  for (int y = 0; y < depth.rows; ++y)
-    for (int x = 0; x < depth.cols; ++x)
-      if (const float d = depth.at<float>(y, x); d > 0 && std::isfinite(d)) v.push_back(d);
-  cv::Mat colour(depth.size(), CV_8UC3, cv::Scalar::all(0));
-  if (v.size() < 2) return colour;
-  std::sort(v.begin(), v.end());
-  const float lo = v[v.size() / 50], hi = std::max(v[v.size() * 49 / 50], lo + 1e-6f);
-  cv::Mat grey(depth.size(), CV_8U, cv::Scalar::all(0)), mask(depth.size(), CV_8U, cv::Scalar::all(0));
-  for (int y = 0; y < depth.rows; ++y)
-    for (int x = 0; x < depth.cols; ++x)
-      if (const float d = depth.at<float>(y, x); d > 0 && std::isfinite(d)) {
-        grey.at<uchar>(y, x) = cv::saturate_cast<uchar>(255.0f * (d - lo) / (hi - lo));
-        mask.at<uchar>(y, x) = 255;
-      }
-  cv::Mat mapped;
-  cv::applyColorMap(grey, mapped, cv::COLORMAP_TURBO);
-  mapped.copyTo(colour, mask);
-  return colour;
-}
 }  // namespace
 
 void KeyframeMaps::onKeyframe(const publish::KeyframeReport& r) {
@@ -77,7 +56,7 @@ void KeyframeMaps::onKeyframe(const publish::KeyframeReport& r) {
     cv::sqrt(cv::max(r.depth_var_m2, 0.0f), sigma);
     io::writeDepthPng(base.string() + "_sigma.png", sigma, depth_factor_);
   }
-  util::writeImageAtomic(base.string() + "_depth_color.png", colourDepth(r.depth_m));
+  util::writeImageAtomic(base.string() + "_depth_color.png", image::colourDepth(r.depth_m));
   if (!r.network_depth_m.empty()) io::writeDepthPng(base.string() + "_network.png", r.network_depth_m, depth_factor_);
 }
 
@@ -104,7 +83,7 @@ void KeyframeMaps::applyDepthCorrections(const std::map<int, depth::ChosenCorrec
     // the two leaves both.
     util::copyFileAtomic(base.string() + "_depth.png", base.string() + "_refined.png");
     io::writeDepthPng(base.string() + "_depth.png", corrected, depth_factor_);
-    util::writeImageAtomic(base.string() + "_depth_color.png", colourDepth(corrected));
+    util::writeImageAtomic(base.string() + "_depth_color.png", image::colourDepth(corrected));
   }
 }
 

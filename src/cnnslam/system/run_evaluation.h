@@ -3,6 +3,8 @@
 // odometry alone, before the pose graph) with no, SE(3) and Sim(3) alignment by the TUM benchmark's method;
 // where the dataset has depth, the key-frames' depth within 10% of it (network, refined, final) and the global
 // model's points projected into the key-frames. The same numbers for every front end.
+#include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -26,5 +28,25 @@ struct RunEvaluation {
 // After system.finish(). Empty when the dataset has no ground truth or the trajectory has fewer than three
 // poses. Throws cnnslam::Error when the ground truth cannot be read.
 RunEvaluation evaluateRun(const System& system, io::Dataset& dataset);
+
+// A run's global model against the surface its dataset's depth images give (`cnnslam eval surface`): the model
+// brought into the ground truth's frame by the run's trajectory alignment, compared with the reference built
+// from every `stride`-th frame's depth at its ground-truth pose (over the trajectory's time span only).
+struct SurfaceEvaluationSettings {
+  std::string dataset;                 // a folder with depth and ground truth
+  std::optional<std::string> calib;    // camera YAML overriding the dataset's
+  std::filesystem::path model, trajectory;
+  eval::Alignment alignment = eval::Alignment::Sim3;
+  int stride = 5;
+  double voxel_m = 0.02, max_depth_m = 4.0, cap_m = 2.0, max_dt_s = 0.02;
+  double model_voxel_m = 0;  // > 0: the model voxel-downsampled (in the ground-truth frame) before comparing
+};
+struct SurfaceEvaluation {
+  nlohmann::json json;  // what `eval surface --json` writes
+  std::string printed;  // the table, for a terminal
+};
+// Throws cnnslam::Error naming the file for a model or trajectory that is missing, empty or unreadable, and for
+// a dataset without ground truth.
+SurfaceEvaluation evaluateSurface(const SurfaceEvaluationSettings& settings);
 
 }  // namespace cnnslam::system
