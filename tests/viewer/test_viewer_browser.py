@@ -8,6 +8,8 @@
 2. The page: `cnnslam view --serve 0 RUN_DIR` on that run, loaded in the browser: no console message at all
    (errors, warnings, failed loads), and its screenshot shows the trajectory (the page draws it in a colour it
    uses for nothing else) and the points.
+3. By class: the same run given a map_semantic.ply (every point of map.ply in one class, pure green) and the
+   page opened with ?colour=class: no console message, the legend's class, and the points green.
 Exit 0 on success, 77 (skipped) without a browser, 1 on a failure.
 """
 import json
@@ -76,11 +78,34 @@ def live(tmp, seq):
     return out
 
 
-def page(tmp, run_dir):
+def semantic_copy(run_dir):
+    """map_semantic.ply: map.ply's points, every one in class 1 and coloured pure green (as the run writes it)."""
+    import numpy as np
+    raw = open(os.path.join(run_dir, "map.ply"), "rb").read()
+    end = raw.index(b"end_header\n") + len(b"end_header\n")
+    header = raw[:end].decode()
+    n = int(next(l for l in header.splitlines() if l.startswith("element vertex")).split()[2])
+    dtype = np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("nx", "<f4"), ("ny", "<f4"), ("nz", "<f4"),
+                      ("red", "u1"), ("green", "u1"), ("blue", "u1"), ("confidence", "<f4"), ("class", "<i4")])
+    v = np.frombuffer(raw, dtype=dtype, count=n, offset=end).copy()
+    v["red"], v["green"], v["blue"], v["class"] = 0, 255, 0, 1
+    with open(os.path.join(run_dir, "map_semantic.ply"), "wb") as f:
+        f.write(raw[:end] + v.tobytes() + raw[end + n * dtype.itemsize:])
+    return n
+
+
+def page(tmp, run_dir, query="", green=0):
+    """Loads the page; returns the screenshot's pure-green pixels (`green` > 0: must be 5 times as many)."""
     proc = subprocess.Popen([CLI, "view", "--serve", "0", run_dir], stdout=subprocess.PIPE,
                             stderr=subprocess.DEVNULL, text=True)
     try:
         url = url_from(proc, "cnnslam view")
+        if green:
+            _, body = get(url + "api/state")
+            classes = json.loads(body)["classes"]
+            check(len(classes) == 1 and classes[0]["id"] == 1 and classes[0]["colour"] == [0.0, 1.0, 0.0],
+                  f"/api/state has the legend ({classes})")
+        url += query
         shot = os.path.join(tmp, "viewer.png")
         r = subprocess.run([BROWSER, "--no-sandbox", "--headless", f"--screenshot={shot}", "--window-size=800,600",
                             "--virtual-time-budget=5000", "--disable-dev-shm-usage", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
@@ -99,6 +124,11 @@ def page(tmp, run_dir):
         background = (np.abs(img - np.array([0x18, 0x14, 0x10])).sum(axis=2) < 12)
         check(traj.sum() > 150, f"the screenshot shows the trajectory ({traj.sum()} pixels of its colour)")
         check((~background).mean() > 0.05, f"and more than a blank canvas ({100 * (~background).mean():.1f}% drawn)")
+        g = int(((img[:, :, 1] > 200) & (img[:, :, 0] < 60) & (img[:, :, 2] < 60)).sum())
+        if green:
+            check(g > max(500, 5 * green), f"the points are in their class's colour ({g} green pixels, {green} "
+                                           "in the image's colours)")
+        return g
     finally:
         proc.terminate()
         proc.wait(timeout=10)
@@ -112,5 +142,7 @@ with tempfile.TemporaryDirectory(prefix="cnnslam_viewer_") as tmp:
     subprocess.run([CLI, "synth", "--quiet", "--frames", "150", "--width", "320", "--height", "240", "--seed", "5",
                     "--out", seq], check=True, stdout=subprocess.DEVNULL)
     run_dir = live(tmp, seq)
-    page(tmp, run_dir)
+    green_by_image = page(tmp, run_dir) or 0
+    check(semantic_copy(run_dir) > 0, "the run's model has points to label")
+    page(tmp, run_dir, "?colour=class", green=max(1, green_by_image))
 finish()

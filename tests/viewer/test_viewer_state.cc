@@ -7,6 +7,7 @@
 #include <cstring>
 #include <fstream>
 
+#include "cnnslam/map/model_ply.h"
 #include "cnnslam/util/error.h"
 #include "test_support.h"
 
@@ -92,6 +93,64 @@ TEST(ViewerState, AFinishedRunLoadsOrIsAClearError) {
   EXPECT_DOUBLE_EQ(j["fps"].get<double>(), 31.5);
   std::ofstream(dir / "run.json") << "{not json";
   EXPECT_THROW(viewer::ViewerState::fromRunFolder(dir.path()), Error);
+}
+
+TEST(ViewerState, AFinishedRunsModelIsShownByClassWithItsLegend) {
+  test::TempDir dir("cnnslam_viewer");
+  std::ofstream(dir / "trajectory.txt") << "0 0 0 0 0 0 0 1\n1 1 0 0 0 0 0 1\n";
+  std::ofstream(dir / "run.json")
+      << R"({"ended": "completed", "global_model": {"semantic": {"classes": ["background", "chair", "table"]}}})";
+  std::vector<map::ModelPoint> model(4);
+  const int labels[] = {1, 2, 2, -1};
+  for (int i = 0; i < 4; ++i) {
+    model[static_cast<std::size_t>(i)].position_w = Eigen::Vector3f(static_cast<float>(i), 0, 1);
+    model[static_cast<std::size_t>(i)].normal_w = Eigen::Vector3f(0, 0, -1);
+    model[static_cast<std::size_t>(i)].colour_bgr = cv::Vec3b(255, 255, 255);  // white in the image
+    model[static_cast<std::size_t>(i)].label = labels[i];
+  }
+  const std::vector<cv::Vec3b> palette = {{0, 0, 0}, {0, 0, 255}, {255, 0, 0}};  // BGR: -, red, blue
+  map::writeModelPly(dir / "map.ply", model, map::PlyColour::Image);
+  map::writeModelPly(dir / "map_semantic.ply", model, map::PlyColour::Class, palette);
+
+  const auto s = viewer::ViewerState::fromRunFolder(dir.path());
+  const nlohmann::json classes = s->state()["classes"];
+  ASSERT_EQ(classes.size(), 2u);  // the classes that have points; unlabelled points are not one
+  EXPECT_EQ(classes[0]["name"], "chair");
+  EXPECT_EQ(classes[0]["points"], 1);
+  EXPECT_EQ(classes[0]["colour"], nlohmann::json({1.0, 0.0, 0.0}));
+  EXPECT_EQ(classes[1]["name"], "table");
+  EXPECT_EQ(classes[1]["points"], 2);
+  EXPECT_EQ(classes[1]["colour"], nlohmann::json({0.0, 0.0, 1.0}));
+  const auto colours = [](const std::string& bin) {
+    std::vector<float> f(bin.size() / sizeof(float));
+    std::memcpy(f.data(), bin.data(), bin.size());
+    std::vector<Eigen::Vector3f> c;
+    for (std::size_t i = 0; i + 6 <= f.size(); i += 6) c.emplace_back(f[i + 3], f[i + 4], f[i + 5]);
+    return c;
+  };
+  const auto by_image = colours(s->pointsBinary(false)), by_class = colours(s->pointsBinary(true));
+  ASSERT_EQ(by_image.size(), 4u);
+  ASSERT_EQ(by_class.size(), 4u);
+  for (const auto& c : by_image) EXPECT_EQ(c, Eigen::Vector3f(1, 1, 1));
+  EXPECT_EQ(by_class[0], Eigen::Vector3f(1, 0, 0));
+  EXPECT_EQ(by_class[1], Eigen::Vector3f(0, 0, 1));
+  EXPECT_EQ(by_class[2], Eigen::Vector3f(0, 0, 1));
+  EXPECT_NE(by_class[3], Eigen::Vector3f(1, 1, 1));  // no class: grey, not the image's colour
+
+  // A map_semantic.ply of another model is a clear error, not a wrong picture.
+  model.pop_back();
+  map::writeModelPly(dir / "map_semantic.ply", model, map::PlyColour::Class, palette);
+  try {
+    viewer::ViewerState::fromRunFolder(dir.path());
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("map_semantic.ply"), std::string::npos) << e.what();
+  }
+  // Without semantics: no legend, and by class is the image's colours.
+  std::filesystem::remove(dir / "map_semantic.ply");
+  const auto plain = viewer::ViewerState::fromRunFolder(dir.path());
+  EXPECT_TRUE(plain->state()["classes"].empty());
+  EXPECT_EQ(colours(plain->pointsBinary(true)), colours(plain->pointsBinary(false)));
 }
 
 }  // namespace

@@ -15,11 +15,15 @@ const char* viewerPage() {
   #frame { position: absolute; left: 10px; bottom: 10px; max-width: 320px; border: 2px solid #444; display: none; }
   #frame.lost { border-color: #e33; }
   #frame.tracked { border-color: #3c3; }
+  #classes { display: none; margin-top: 6px; }
+  #classes button { font: inherit; color: #dde; background: #333; border: 1px solid #666; border-radius: 3px; }
+  #legend span.swatch { display: inline-block; width: 10px; height: 10px; margin: 0 4px 0 8px; }
 </style></head>
 <body>
 <div id="panel"><b>cnnslam</b> <span id="status">connecting</span><br>
 frames <span id="frames">0</span> &middot; key-frames <span id="kfs">0</span> &middot; lost <span id="lost">0</span>
-&middot; <span id="fps">0</span> fps<br>points <span id="points">0</span> &middot; <span id="tracking"></span></div>
+&middot; <span id="fps">0</span> fps<br>points <span id="points">0</span> &middot; <span id="tracking"></span>
+<div id="classes"><button id="colouring" type="button">colour by class</button><div id="legend"></div></div></div>
 <img id="frame" alt="current frame">
 <script src="/three.min.js"></script>
 <script src="/OrbitControls.js"></script>
@@ -47,7 +51,35 @@ scene.add(new THREE.LineSegments(frustGeom, new THREE.LineBasicMaterial({ color:
 const pointGeom = new THREE.BufferGeometry();
 scene.add(new THREE.Points(pointGeom, new THREE.PointsMaterial({ size: 2, sizeAttenuation: false, vertexColors: THREE.VertexColors })));
 
-let fitted = false, pointsAt = -1, pointsBusy = false, lastPointsFetch = 0;
+// ?colour=class: the model by class from the start (a link to that view).
+let fitted = false, pointsAt = -1, pointsBusy = false, lastPointsFetch = 0, legendShown = false;
+let byClass = new URLSearchParams(window.location.search).get("colour") === "class";
+function colouringLabel() {
+  document.getElementById("colouring").textContent = byClass ? "colour by image" : "colour by class";
+}
+colouringLabel();
+document.getElementById("colouring").addEventListener("click", () => {
+  byClass = !byClass;
+  colouringLabel();
+  pointsAt = -1;  // fetched again in the other colours
+  lastPointsFetch = 0;
+});
+// The classes' legend (a finished run with semantic labels): swatch, name, points.
+function legend(classes) {
+  if (legendShown || classes.length === 0) return;
+  legendShown = true;
+  document.getElementById("classes").style.display = "block";
+  const box = document.getElementById("legend");
+  for (const c of classes) {
+    const row = document.createElement("div");
+    const sw = document.createElement("span");
+    sw.className = "swatch";
+    sw.style.background = "rgb(" + c.colour.map(v => Math.round(255 * v)).join(",") + ")";
+    row.appendChild(sw);
+    row.appendChild(document.createTextNode(c.name + " (" + c.points + ")"));
+    box.appendChild(row);
+  }
+}
 function fit(positions) {
   const box = new THREE.Box3().setFromArray(positions);
   const centre = box.getCenter(new THREE.Vector3());
@@ -78,7 +110,7 @@ function frustums(state) {
 async function fetchPoints() {
   pointsBusy = true;
   try {
-    const r = await fetch("/api/points");
+    const r = await fetch(byClass ? "/api/points?colour=class" : "/api/points");
     const f = new Float32Array(await r.arrayBuffer());
     const n = f.length / 6, pos = new Float32Array(3 * n), col = new Float32Array(3 * n);
     for (let i = 0; i < n; ++i) for (let k = 0; k < 3; ++k) { pos[3 * i + k] = f[6 * i + k]; col[3 * i + k] = f[6 * i + 3 + k]; }
@@ -105,6 +137,7 @@ async function poll() {
     trajGeom.setDrawRange(0, s.trajectory.length);
     if (!fitted && s.trajectory.length >= 2) fit(pos);
     frustums(s);
+    legend(s.classes || []);
     const now = performance.now();
     if (s.version !== pointsAt && !pointsBusy && now - lastPointsFetch > 1000) {
       pointsAt = s.version;

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <map>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -143,17 +144,20 @@ nlohmann::json ViewerState::state() const {
   std::size_t points = static_points_.size();
   for (const auto& [id, k] : keyframes_) points += k.points_kf.size();
   j["points"] = points;
+  j["classes"] = classes_;
   j["version"] = version_;
   return j;
 }
 
-std::string ViewerState::pointsBinary() const {
+std::string ViewerState::pointsBinary(bool by_class) const {
   std::lock_guard<std::mutex> lock(mutex_);
   std::vector<float> v;
   const auto put = [&](const Eigen::Vector3f& p, const Eigen::Vector3f& c) {
     v.insert(v.end(), {p.x(), p.y(), p.z(), c.x(), c.y(), c.z()});
   };
-  for (std::size_t i = 0; i < static_points_.size(); ++i) put(static_points_[i], static_colours_[i]);
+  const std::vector<Eigen::Vector3f>& static_colours =
+      by_class && !static_class_colours_.empty() ? static_class_colours_ : static_colours_;
+  for (std::size_t i = 0; i < static_points_.size(); ++i) put(static_points_[i], static_colours[i]);
   for (const auto& [id, k] : keyframes_) {
     const Eigen::Matrix3f R = (k.T_w_kf.block<3, 3>(0, 0) * k.scale).cast<float>();
     const Eigen::Vector3f t = k.T_w_kf.block<3, 1>(0, 3).cast<float>();
@@ -207,6 +211,32 @@ std::unique_ptr<ViewerState> ViewerState::fromRunFolder(const fs::path& dir) {
       s.static_points_.push_back(m.position_w);
       s.static_colours_.emplace_back(m.colour_bgr[2] / 255.0f, m.colour_bgr[1] / 255.0f, m.colour_bgr[0] / 255.0f);
     }
+  // The same model by class (ModelBuilder writes both from one point list): colours and the legend.
+  if (fs::is_regular_file(dir / "map_semantic.ply", ec) && !s.static_points_.empty()) {
+    const std::vector<map::ModelPoint> semantic = map::readModelPly(dir / "map_semantic.ply");
+    if (semantic.size() != s.static_points_.size())
+      throw Error(dir / "map_semantic.ply", std::to_string(semantic.size()) + " points, map.ply has " +
+                                                std::to_string(s.static_points_.size()) + ": not the same model");
+    std::vector<std::string> names;
+    if (run.contains("global_model") && run["global_model"].contains("semantic"))
+      names = run["global_model"]["semantic"].value("classes", std::vector<std::string>{});
+    std::map<int, std::pair<Eigen::Vector3f, std::size_t>> legend;  // label -> colour, points
+    for (const map::ModelPoint& m : semantic) {
+      const Eigen::Vector3f c(m.colour_bgr[2] / 255.0f, m.colour_bgr[1] / 255.0f, m.colour_bgr[0] / 255.0f);
+      s.static_class_colours_.push_back(c);
+      if (m.label < 0) continue;
+      auto [it, added] = legend.try_emplace(m.label, c, 0);
+      ++it->second.second;
+    }
+    for (const auto& [label, entry] : legend) {
+      const std::string name = label < static_cast<int>(names.size()) ? names[static_cast<std::size_t>(label)]
+                                                                      : "class " + std::to_string(label);
+      s.classes_.push_back({{"id", label},
+                            {"name", name},
+                            {"colour", {entry.first.x(), entry.first.y(), entry.first.z()}},
+                            {"points", entry.second}});
+    }
+  }
   if (run.contains("counts")) s.lost_ = run["counts"].value("lost_frames", 0);
   if (run.contains("timing")) s.fixed_fps_ = run["timing"].value("fps", 0.0);
   s.status_ = "finished run " + dir.string() + " (" + run.value("ended", std::string("?")) + ")";

@@ -2,7 +2,8 @@
 // What the browser viewer shows, gathered as a sink while a run goes on (or loaded from a finished run's
 // folder): the trajectory of every frame re-placed with its key-frame's latest pose (so a loop closure shows
 // at once), the key-frames' poses (drawn as frustums), points from each key-frame's final depth (subsampled,
-// in colour, moved with their key-frame), the current frame and its tracking state, counts and fps.
+// in colour, moved with their key-frame), the current frame and its tracking state, counts and fps; for a
+// finished run with semantic labels, the model's points by class and the classes' legend.
 // Thread-safe: the run reports from its threads, the web server reads from its own.
 #include <chrono>
 #include <filesystem>
@@ -45,10 +46,13 @@ class ViewerState : public publish::OutputSink {
 
   // GET /api/state: {"status", "frames", "keyframes", "lost", "fps", "current": {index, tracked, failure},
   // "trajectory": [[x, y, z], ...], "keyframe_poses": [{"id", "T_w_c": 16 numbers row-major}],
-  // "camera": {width, height, fx, fy, cx, cy}, "points": count, "version": changes so far}
+  // "camera": {width, height, fx, fy, cx, cy}, "points": count, "version": changes so far,
+  // "classes": [{"id", "name", "colour": [r, g, b] 0..1, "points"}] (the legend; empty without semantics)}
   nlohmann::json state() const;
   // GET /api/points: little-endian float32, 6 per point (x y z r g b, colours 0..1), world frame.
-  std::string pointsBinary() const;
+  // `by_class`: the model's points in their class's colour where it has classes (a finished run with
+  // map_semantic.ply; points without a class grey); the image's colours otherwise.
+  std::string pointsBinary(bool by_class = false) const;
   // GET /api/frame.jpg: the latest frame (empty before the first).
   std::string frameJpeg() const;
 
@@ -75,6 +79,8 @@ class ViewerState : public publish::OutputSink {
   std::map<int, Keyframe> keyframes_;
   std::map<int, geometry::SE3> odometry_poses_;  // key-frame id -> its pose when made (frames' offsets)
   std::vector<Eigen::Vector3f> static_points_, static_colours_;  // a finished run's model (world frame)
+  std::vector<Eigen::Vector3f> static_class_colours_;  // the same points by class (empty without semantics)
+  nlohmann::json classes_ = nlohmann::json::array();  // the legend
   int lost_ = 0, last_index_ = -1;
   bool last_tracked_ = false;
   std::string last_failure_, status_ = "waiting for frames", jpeg_;

@@ -37,9 +37,10 @@ WebServer::WebServer(const ViewerState& state, const std::string& address, int p
     res.set_header("Cache-Control", "no-store");
     res.set_content(state.state().dump(), "application/json");
   });
-  s.Get("/api/points", [&state](const httplib::Request&, httplib::Response& res) {
+  s.Get("/api/points", [&state](const httplib::Request& req, httplib::Response& res) {
     res.set_header("Cache-Control", "no-store");
-    res.set_content(state.pointsBinary(), "application/octet-stream");
+    // ?colour=class: the model's points by class where it has classes.
+    res.set_content(state.pointsBinary(req.get_param_value("colour") == "class"), "application/octet-stream");
   });
   s.Get("/api/frame.jpg", [&state](const httplib::Request&, httplib::Response& res) {
     res.set_header("Cache-Control", "no-store");
