@@ -8,16 +8,13 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <functional>
 #include <nlohmann/json.hpp>
 
-#include "cnnslam/eval/plot_svg.h"
 #include "cnnslam/io/frame_source.h"
 #include "cnnslam/io/live_trajectory.h"
-#include "cnnslam/io/trajectory_tum.h"
 #include "cnnslam/io/video_source.h"
-#include "cnnslam/system/model_builder.h"
 #include "cnnslam/system/run_evaluation.h"
+#include "cnnslam/system/run_files.h"
 #include "cnnslam/system/system_config.h"
 #include "cnnslam/util/atomic_file.h"
 #include "cnnslam/util/error.h"
@@ -34,9 +31,6 @@ namespace {
 // The run did what it could with its input (finished, or stopped by a signal), as opposed to an error or
 // a failure; run.json's "ended" says which.
 bool fine(const std::string& ended) { return ended == "completed" || ended.rfind("interrupted", 0) == 0; }
-// What a run writes into its folder (--overwrite removes these and nothing else).
-constexpr const char* kRunOutputs[] = {"trajectory.txt", "trajectory_odometry.txt", "keyframes.txt", "keyframes",
-                                       "map.ply", "map_mesh.ply", "map_semantic.ply", "run.json", "eval.json", "trajectory.svg"};
 }  // namespace
 
 RunOutcome runPipeline(const RunArgs& args) {
@@ -45,28 +39,8 @@ RunOutcome runPipeline(const RunArgs& args) {
   stop_signals.keepUntilExit();  // the program ends with the run: a late signal must not kill it either
   spdlog::debug("run: SIGINT, SIGTERM and SIGHUP stop the run from here on, writing its outputs");
   const fs::path out(args.out);
-  {
-    // Check the output folder's parent first, create the folder only once the input has opened.
-    std::error_code ec;
-    const fs::path parent = fs::absolute(out).parent_path();
-    if (!fs::is_directory(parent, ec)) throw Error(out, "parent folder " + parent.string() + " does not exist");
-    if (fs::exists(out, ec) && !fs::is_directory(out, ec)) throw Error(out, "is a file, not an output folder");
-    // A second run into the same folder would mix its files with the first's (a map_semantic.ply of an
-    // earlier run surviving): refused unless asked for, and then the earlier run's outputs go first.
-    if (fs::is_directory(out, ec) && !fs::is_empty(out, ec)) {
-      if (!args.overwrite)
-        throw Error(out, "output folder is not empty (an earlier run?); pass --overwrite to replace its outputs, "
-                         "or choose another --out");
-      if (const int n = util::removeTempFiles(out))
-        spdlog::info("{}: removed {} temporary file(s) an earlier run left (killed, or a full disk)", out.string(), n);
-      int cleared = 0;
-      for (const char* name : kRunOutputs) {
-        std::error_code rm;
-        cleared += fs::remove_all(out / name, rm) > 0;
-      }
-      if (cleared) spdlog::info("{}: --overwrite: removed {} output(s) of an earlier run", out.string(), cleared);
-    }
-  }
+  // The output folder's parent checked first; the folder is created only once the input has opened.
+  system::prepareRunFolder(out, args.overwrite);
   std::unique_ptr<io::FrameSource> source;
   io::Dataset* dataset = nullptr;
   std::optional<std::string> calib;
@@ -184,49 +158,33 @@ RunOutcome runPipeline(const RunArgs& args) {
 
   // Each output on its own: one that cannot be written (a full disk) is reported, the others are still
   // tried, and only what was written is listed at the end.
-  std::vector<std::string> written;
-  const auto output = [&](const std::string& name, const std::function<void()>& write) {
+  system::RunFiles files = system::writeRunFiles(slam, out, dataset);
+  std::vector<std::string> written = files.written;
+  written.push_back("keyframes/");  // written as the run went
+  const auto failed_output = [&](const std::string& what) {
+    if (fine(ended)) ended = "error: " + what;
+  };
+  for (const std::string& e : files.errors) failed_output(e);
+  if (!files.model_error.empty()) failed_output(files.model_error);
+  if (!args.save_map.empty()) {
     try {
-      write();
-      written.push_back(name);
+      slam.saveMap(args.save_map);
+      written.push_back(args.save_map + "/");
     } catch (const std::exception& e) {
       spdlog::error("{}", e.what());
-      if (fine(ended)) ended = std::string("error: ") + e.what();
+      failed_output(e.what());
     }
-  };
-  output("trajectory.txt", [&] {
-    io::writeTrajectoryTum(out / "trajectory.txt", slam.trajectory(),
-                           slam.graphUsed() ? "cnnslam trajectory, every frame, after the pose graph"
-                                            : "cnnslam trajectory, every frame (the odometry's)");
-  });
-  if (slam.hasGraph())
-    output("trajectory_odometry.txt", [&] {
-      io::writeTrajectoryTum(out / "trajectory_odometry.txt", slam.odometryTrajectory(),
-                             "cnnslam odometry trajectory, every frame, before the pose graph");
-    });
-  output("keyframes.txt",
-         [&] { io::writeTrajectoryTum(out / "keyframes.txt", slam.keyframeTrajectory(), "cnnslam key-frame poses"); });
-  written.push_back("keyframes/");  // written as the run went
-  if (!args.save_map.empty()) output(args.save_map + "/", [&] { slam.saveMap(args.save_map); });
-
-  const std::string model_error = slam.buildModel();
-  if (!model_error.empty() && fine(ended)) ended = "error: " + model_error;
+  }
   nlohmann::json run = slam.report();
-  try {
-    if (run.contains("global_model")) {
-      for (const std::string& file : slam.model().write(out)) written.push_back(file);
-      const nlohmann::json& m = run["global_model"];
-      std::printf("  global model: %zu points from %d key-frames (%zu seen by several)", m["points"].get<size_t>(),
-                  m["keyframes"].get<int>(), m["multi_view_points"].get<size_t>());
-      if (m.contains("mesh")) std::printf("; mesh: %zu triangles", m["mesh"]["triangles"].get<size_t>());
-      if (m.contains("semantic"))
-        std::printf("; %.1f%% of multi-view points keep one label across key-frames",
-                    100 * m["semantic"]["consistent_label_share"].get<double>());
-      std::printf("\n");
-    }
-  } catch (const std::exception& e) {
-    spdlog::error("global model: {}", e.what());
-    if (fine(ended)) ended = std::string("error: ") + e.what();
+  if (run.contains("global_model") && files.model_error.empty()) {
+    const nlohmann::json& m = run["global_model"];
+    std::printf("  global model: %zu points from %d key-frames (%zu seen by several)", m["points"].get<size_t>(),
+                m["keyframes"].get<int>(), m["multi_view_points"].get<size_t>());
+    if (m.contains("mesh")) std::printf("; mesh: %zu triangles", m["mesh"]["triangles"].get<size_t>());
+    if (m.contains("semantic"))
+      std::printf("; %.1f%% of multi-view points keep one label across key-frames",
+                  100 * m["semantic"]["consistent_label_share"].get<double>());
+    std::printf("\n");
   }
   const auto& stats = slam.stats();
   run["input"] = source->describe();
@@ -262,43 +220,26 @@ RunOutcome runPipeline(const RunArgs& args) {
               stages["keyframe"]["total_s"].get<double>(), stages["pyramid"]["total_s"].get<double>(),
               stages["preprocess"]["total_s"].get<double>());
 
-  bool plotted_against_gt = false;
-  try {
-    if (dataset) {
-      const system::RunEvaluation ev = system::evaluateRun(slam, *dataset);
-      if (ev.has_ate()) {
-        std::printf("%s", ev.printed.c_str());
-        util::writeTextAtomic(out / "eval.json", ev.eval.dump(2) + "\n");
-        written.push_back("eval.json");
-        run["ate_rmse_m"] = ev.ate_rmse_m;
-        if (!ev.ate_rmse_m_odometry.is_null()) run["ate_rmse_m_odometry"] = ev.ate_rmse_m_odometry;
-        for (const auto& r : ev.ate) {
-          if (r.alignment == eval::Alignment::SE3) outcome.ate_se3_rmse_m = r.error_m.rmse;
-          if (r.alignment == eval::Alignment::Sim3) outcome.ate_sim3_rmse_m = r.error_m.rmse;
-        }
-        outcome.has_ate = true;
-        // The alignment of the run's headline: Sim(3) where the map has no metric scale, else SE(3).
-        const eval::Alignment shown = slam.metricMap() ? eval::Alignment::SE3 : eval::Alignment::Sim3;
-        const eval::AteResult* plotted = &ev.ate.front();
-        for (const auto& r : ev.ate)
-          if (r.alignment == shown) plotted = &r;
-        eval::writeTrajectoryPlotSvg(out / "trajectory.svg", *plotted, ev.ground_truth,
-                                     "cnnslam " + slam.mode() + " vs ground truth (" + eval::toString(shown) + ")");
-        written.push_back("trajectory.svg");
-        plotted_against_gt = true;
-      }
+  if (files.evaluation) {
+    const system::RunEvaluation& ev = *files.evaluation;
+    std::printf("%s", ev.printed.c_str());
+    run["ate_rmse_m"] = ev.ate_rmse_m;
+    if (!ev.ate_rmse_m_odometry.is_null()) run["ate_rmse_m_odometry"] = ev.ate_rmse_m_odometry;
+    for (const auto& r : ev.ate) {
+      if (r.alignment == eval::Alignment::SE3) outcome.ate_se3_rmse_m = r.error_m.rmse;
+      if (r.alignment == eval::Alignment::Sim3) outcome.ate_sim3_rmse_m = r.error_m.rmse;
     }
-  } catch (const std::exception& e) {
-    // The run's own outputs stand; run.json says what could not be evaluated.
-    spdlog::error("evaluation: {}", e.what());
-    run["evaluation_error"] = e.what();
+    outcome.has_ate = true;
   }
-  if (!plotted_against_gt && !slam.trajectory().empty())
-    output("trajectory.svg", [&] {
-      util::writeTextAtomic(out / "trajectory.svg",
-                            eval::trajectoryPlotSvg(slam.trajectory(), "cnnslam " + slam.mode() + " (no ground truth)"));
-    });
-  output("run.json", [&] { util::writeTextAtomic(out / "run.json", run.dump(2) + "\n"); });
+  // The run's own outputs stand; run.json says what could not be evaluated.
+  if (!files.evaluation_error.empty()) run["evaluation_error"] = files.evaluation_error;
+  try {
+    util::writeTextAtomic(out / "run.json", run.dump(2) + "\n");
+    written.push_back("run.json");
+  } catch (const std::exception& e) {
+    spdlog::error("{}", e.what());
+    failed_output(e.what());
+  }
   std::string list;
   for (const std::string& name : written) {
     if (!list.empty()) list += ", ";

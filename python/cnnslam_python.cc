@@ -19,8 +19,10 @@
 
 #include "cnnslam/camera/pinhole_camera.h"
 #include "cnnslam/system/keyframe_maps.h"
+#include "cnnslam/system/run_files.h"
 #include "cnnslam/system/system.h"
 #include "cnnslam/system/system_config.h"
+#include "cnnslam/util/atomic_file.h"
 #include "cnnslam/util/error.h"
 
 namespace py = pybind11;
@@ -127,7 +129,36 @@ class PySystem {
       error = system_->finish();
       if (error.empty()) error = system_->buildModel();
     }
+    finished_ = true;
     if (!error.empty()) throw Error("finish: " + error);
+  }
+
+  // The files `cnnslam run --out` writes (system/run_files.h) and run.json, into `folder`; their names.
+  py::list save(const std::string& folder, bool overwrite) {
+    if (!finished_) throw Error("save: finish() the run first");
+    const std::filesystem::path out(folder);
+    system::prepareRunFolder(out, overwrite);
+    std::error_code ec;
+    std::filesystem::create_directories(out, ec);
+    if (!std::filesystem::is_directory(out, ec)) throw Error(out, "cannot create the output folder");
+    system::RunFiles files;
+    nlohmann::json run;
+    {
+      py::gil_scoped_release release;
+      files = system::writeRunFiles(*system_, out, nullptr);
+      run = system_->report();
+    }
+    run["input"] = "the Python frames";
+    run["ended"] = files.errors.empty() && files.model_error.empty()
+                       ? "completed"
+                       : "error: " + (files.errors.empty() ? files.model_error : files.errors.front());
+    run["config"] = system::configToJson(system_->config());
+    util::writeTextAtomic(out / "run.json", run.dump(2) + "\n");
+    files.written.push_back("run.json");
+    if (!files.errors.empty()) throw Error("save: " + files.errors.front());
+    py::list names;
+    for (const std::string& n : files.written) names.append(n);
+    return names;
   }
 
   py::array_t<double> trajectory() const {
@@ -198,7 +229,7 @@ class PySystem {
   }
 
   std::unique_ptr<system::System> system_;
-  bool with_depth_ = false;
+  bool with_depth_ = false, finished_ = false;
   int index_ = 0;
 };
 
@@ -230,6 +261,10 @@ PYBIND11_MODULE(cnnslam, m) {
            "Tracks one H x W x 3 uint8 BGR image (and its depth: uint16 / depth_factor metres, or float32 metres); "
            "its 4x4 camera-to-world pose, or None when the frame is lost")
       .def("finish", &PySystem::finish, "Ends the run: the last key-frame, the pose graph, the global model")
+      .def("save", &PySystem::save, py::arg("folder"), py::arg("overwrite") = false,
+           "After finish(): writes what `cnnslam run --out` writes (trajectory.txt, trajectory_odometry.txt, "
+           "keyframes.txt, map.ply and the model's other files, trajectory.svg, run.json) into folder; their names. "
+           "A folder holding files is refused unless overwrite")
       .def("trajectory", &PySystem::trajectory, "After finish(): N x 8 rows t tx ty tz qx qy qz qw (after the pose graph)")
       .def("keyframes", &PySystem::keyframes, "After finish(): per key-frame a dict: id, pose (4x4), scale, depth")
       .def_property_readonly("mode", &PySystem::mode)

@@ -7,6 +7,8 @@
 2. With ../shared: the first 7-Scenes frames with the depth network, identical to `cnnslam run --sequential`
    (skipped, saying so, when ../shared is absent).
 3. Bad input: a wrong image shape and an unknown configuration key are cnnslam.Error, not a crash.
+save() writes what `cnnslam run --out` writes (the same trajectory.txt and map.ply) and refuses a folder
+holding files unless overwrite=True.
 Exit 0 on success, 1 on a failure (parts that need ../shared say they were skipped).
 """
 import math
@@ -99,6 +101,21 @@ def rendered(tmp):
     subprocess.run([CLI, "run", "--no-progress", "--dataset", seq, "--depth-source", "simulated", "--sequential",
                     "--out", out], check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     same_trajectory(traj, read_tum(os.path.join(out, "trajectory.txt")), "rendered: Python = cnnslam run --sequential")
+    # save(): the files `cnnslam run` writes, the same trajectory and model, and no silent overwrite.
+    saved = os.path.join(tmp, "saved")
+    names = slam.save(saved)
+    check(all(n in names for n in ("trajectory.txt", "keyframes.txt", "map.ply", "run.json")) and
+          all(os.path.isfile(os.path.join(saved, n)) for n in names), f"save() wrote {names}")
+    same_trajectory(read_tum(os.path.join(saved, "trajectory.txt")), read_tum(os.path.join(out, "trajectory.txt")),
+                    "save()'s trajectory.txt = cnnslam run's")
+    check(open(os.path.join(saved, "map.ply"), "rb").read() == open(os.path.join(out, "map.ply"), "rb").read(),
+          "save()'s map.ply = cnnslam run's, byte for byte")
+    try:
+        slam.save(saved)
+        check(False, "a second save() into the same folder is refused")
+    except cnnslam.Error as e:
+        check("not empty" in str(e) and "saved" in str(e), f"a second save() into the same folder is refused: {e}")
+    check("trajectory.txt" in slam.save(saved, overwrite=True), "save(overwrite=True) replaces it")
     # The example script on the same folder.
     example = os.path.join(os.path.dirname(__file__), "..", "..", "examples", "python_tum.py")
     written = os.path.join(tmp, "example.txt")

@@ -1,0 +1,111 @@
+#include "cnnslam/system/run_files.h"
+
+#include <spdlog/spdlog.h>
+
+#include <functional>
+
+#include "cnnslam/eval/plot_svg.h"
+#include "cnnslam/io/trajectory_tum.h"
+#include "cnnslam/system/model_builder.h"
+#include "cnnslam/util/atomic_file.h"
+#include "cnnslam/util/error.h"
+
+namespace cnnslam::system {
+namespace fs = std::filesystem;
+
+const std::vector<std::string>& runOutputNames() {
+  static const std::vector<std::string> names = {
+      "trajectory.txt", "trajectory_odometry.txt", "keyframes.txt", "keyframes", "map.ply", "map_mesh.ply",
+      "map_semantic.ply", "run.json", "eval.json", "trajectory.svg"};
+  return names;
+}
+
+void prepareRunFolder(const fs::path& out, bool overwrite) {
+  std::error_code ec;
+  const fs::path parent = fs::absolute(out).parent_path();
+  if (!fs::is_directory(parent, ec)) throw Error(out, "parent folder " + parent.string() + " does not exist");
+  if (fs::exists(out, ec) && !fs::is_directory(out, ec)) throw Error(out, "is a file, not an output folder");
+  // A second run into the same folder would mix its files with the first's (a map_semantic.ply of an
+  // earlier run surviving): refused unless asked for, and then the earlier run's outputs go first.
+  if (!fs::is_directory(out, ec) || fs::is_empty(out, ec)) return;
+  if (!overwrite)
+    throw Error(out, "output folder is not empty (an earlier run?); pass --overwrite (Python: overwrite=True) to "
+                     "replace its outputs, or choose another folder");
+  if (const int n = util::removeTempFiles(out))
+    spdlog::info("{}: removed {} temporary file(s) an earlier run left (killed, or a full disk)", out.string(), n);
+  int cleared = 0;
+  for (const std::string& name : runOutputNames()) {
+    std::error_code rm;
+    cleared += fs::remove_all(out / name, rm) > 0;
+  }
+  if (cleared) spdlog::info("{}: --overwrite: removed {} output(s) of an earlier run", out.string(), cleared);
+}
+
+RunFiles writeRunFiles(System& slam, const fs::path& out, io::Dataset* dataset) {
+  RunFiles files;
+  const auto output = [&](const std::string& name, const std::function<void()>& write) {
+    try {
+      write();
+      files.written.push_back(name);
+    } catch (const std::exception& e) {
+      spdlog::error("{}", e.what());
+      files.errors.push_back(e.what());
+    }
+  };
+  // The trajectories first: they are what a model that fails to build must not take with it.
+  output("trajectory.txt", [&] {
+    io::writeTrajectoryTum(out / "trajectory.txt", slam.trajectory(),
+                           slam.graphUsed() ? "cnnslam trajectory, every frame, after the pose graph"
+                                            : "cnnslam trajectory, every frame (the odometry's)");
+  });
+  if (slam.hasGraph())
+    output("trajectory_odometry.txt", [&] {
+      io::writeTrajectoryTum(out / "trajectory_odometry.txt", slam.odometryTrajectory(),
+                             "cnnslam odometry trajectory, every frame, before the pose graph");
+    });
+  output("keyframes.txt",
+         [&] { io::writeTrajectoryTum(out / "keyframes.txt", slam.keyframeTrajectory(), "cnnslam key-frame poses"); });
+
+  files.model_error = slam.buildModel();
+  if (files.model_error.empty()) {
+    try {
+      for (const std::string& file : slam.model().write(out)) files.written.push_back(file);
+    } catch (const std::exception& e) {
+      spdlog::error("global model: {}", e.what());
+      files.errors.push_back(e.what());
+    }
+  }
+
+  bool plotted_against_gt = false;
+  try {
+    if (dataset) {
+      RunEvaluation ev = evaluateRun(slam, *dataset);
+      if (ev.has_ate()) {
+        output("eval.json", [&] { util::writeTextAtomic(out / "eval.json", ev.eval.dump(2) + "\n"); });
+        // Sim(3) where the map has no metric scale, else SE(3).
+        const eval::Alignment shown = slam.metricMap() ? eval::Alignment::SE3 : eval::Alignment::Sim3;
+        const eval::AteResult* plotted = &ev.ate.front();
+        for (const auto& r : ev.ate)
+          if (r.alignment == shown) plotted = &r;
+        output("trajectory.svg", [&] {
+          eval::writeTrajectoryPlotSvg(out / "trajectory.svg", *plotted, ev.ground_truth,
+                                       "cnnslam " + slam.mode() + " vs ground truth (" + eval::toString(shown) + ")");
+        });
+        plotted_against_gt = true;
+        files.evaluation = std::move(ev);
+      }
+    }
+  } catch (const std::exception& e) {
+    // The run's own outputs stand; the caller says what could not be evaluated.
+    spdlog::error("evaluation: {}", e.what());
+    files.evaluation_error = e.what();
+  }
+  if (!plotted_against_gt && !slam.trajectory().empty())
+    output("trajectory.svg", [&] {
+      util::writeTextAtomic(out / "trajectory.svg",
+                            eval::trajectoryPlotSvg(slam.trajectory(), "cnnslam " + slam.mode() + " (no ground truth)"));
+    });
+  return files;
+}
+
+}  // namespace cnnslam::system

@@ -1,0 +1,39 @@
+#pragma once
+// The files a finished run leaves in its folder, the same for every front end (`cnnslam run --out`, Python's
+// System.save): trajectory.txt (every frame, TUM; after the pose graph where there was one),
+// trajectory_odometry.txt (before it), keyframes.txt, the global model (map.ply, map_mesh.ply,
+// map_semantic.ply), and trajectory.svg: against the ground truth, with eval.json, where a dataset has one.
+// Every file is written atomically (a temporary name, then renamed), each on its own: one that cannot be
+// written is reported and the others are still tried.
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "cnnslam/io/frame_source.h"
+#include "cnnslam/system/run_evaluation.h"
+#include "cnnslam/system/system.h"
+
+namespace cnnslam::system {
+
+// Every name a run writes into its folder (what an overwrite removes, and nothing else).
+const std::vector<std::string>& runOutputNames();
+
+// Before a run: `out`'s parent must be a folder and `out` not a file. A folder holding files is refused
+// unless `overwrite`; then an earlier run's outputs (runOutputNames()) and temporary files are removed.
+// Throws cnnslam::Error naming the folder. Creates nothing.
+void prepareRunFolder(const std::filesystem::path& out, bool overwrite);
+
+struct RunFiles {
+  std::vector<std::string> written;  // in the order written
+  std::vector<std::string> errors;   // one line per output that could not be written
+  std::string model_error;           // buildModel()'s, when the model could not be made
+  std::optional<RunEvaluation> evaluation;  // where the dataset has ground truth
+  std::string evaluation_error;             // when it has but the evaluation failed
+};
+
+// After system.finish(): writes the trajectories, builds the global model (System::buildModel) and writes it,
+// and evaluates against `dataset` where it has ground truth (nullptr: none). `out` must exist.
+RunFiles writeRunFiles(System& system, const std::filesystem::path& out, io::Dataset* dataset);
+
+}  // namespace cnnslam::system
