@@ -418,3 +418,31 @@ TEST(KeyframeGraph, AReusedKeyframeIsAnEdgeThatRemovesDrift) {
   const geometry::Sim3 last = graph.keyframePoses().at(n - 1);
   EXPECT_LT(angleDeg(last.so3() * truth_last.so3().inverse()), 0.3 * rotation_before) << "before " << rotation_before;
 }
+
+TEST(KeyframeGraph, TheImagesRefuseADepthCorrectionThatBendsTheRefinedDepth) {
+  // Exact depth and poses: a correction that does nothing agrees with the images as well as the depth as it
+  // is; one that tilts the depth by up to 35% across the image makes the key-frame's image disagree with its
+  // neighbours' and is refused; one on the network's depth is not the images' to judge.
+  std::vector<geometry::SE3> odometry = driftedPoses(orbit(), 0.0);
+  odometry.resize(5);
+  system::KeyframeGraphSettings settings;
+  settings.view_candidates = 0;
+  settings.loop_closure = false;
+  settings.bundle_window = 0;
+  system::KeyframeGraph graph(orbit().camera, 4, tracking::TrackerSettings{}, tracking::SelectionSettings{}, settings);
+  feed(graph, orbit(), odometry);
+  const int gx = 4, gy = 3;
+  Eigen::VectorXd ramp((gx + 1) * (gy + 1));
+  for (int y = 0; y <= gy; ++y)
+    for (int x = 0; x <= gx; ++x) ramp[y * (gx + 1) + x] = 0.3 * (x - gx / 2.0) / (gx / 2.0);
+  const depth::ChosenCorrection identity{depth::DepthCorrection(gx, gy, Eigen::VectorXd::Zero(ramp.size())),
+                                         depth::CorrectionBase::Refined, 0, 0};
+  const depth::ChosenCorrection tilt{depth::DepthCorrection(gx, gy, ramp), depth::CorrectionBase::Refined, 0, 0};
+  const depth::ChosenCorrection tilt_on_network{depth::DepthCorrection(gx, gy, ramp), depth::CorrectionBase::Network,
+                                                0, 0};
+  EXPECT_TRUE(graph.correctionAgreesWithImages(2, identity));
+  EXPECT_FALSE(graph.correctionAgreesWithImages(2, tilt));
+  EXPECT_FALSE(graph.correctionAgreesWithImages(0, tilt));  // one neighbour is enough to judge
+  EXPECT_TRUE(graph.correctionAgreesWithImages(2, tilt_on_network));
+  EXPECT_FALSE(graph.correctionAgreesWithImages(99, identity));  // no such key-frame
+}

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include <opencv2/imgproc.hpp>
 
@@ -786,6 +787,45 @@ std::map<int, KeyframeGraph::DepthSamples> KeyframeGraph::bundleDepthSamples() c
     }
   }
   return out;
+}
+
+bool KeyframeGraph::correctionAgreesWithImages(int id, const depth::ChosenCorrection& c) {
+  const auto it = nodes_.find(id);
+  if (it == nodes_.end()) return false;
+  const Node& k = *it->second;
+  // Only a correction of the refined depth is judged so: the refined depth is the frame-wise stereo's fit
+  // to these very images, which favour it over any depth that is not (judging the network's corrections
+  // too refused 12 of 34 on 7-Scenes, and the final key-frame depth went from 39.8% within 10% to 34.5%). A
+  // smooth field on the refined depth keeps the stereo's detail: the images compare like with like.
+  if (c.base != depth::CorrectionBase::Refined) return true;
+  if (k.depth_m.empty()) return false;
+  const cv::Mat corrected = c.correction.apply(k.depth_m);
+  // The neighbours in the order the key-frames came.
+  std::vector<const Node*> neighbours;
+  if (it != nodes_.begin()) neighbours.push_back(std::prev(it)->second.get());
+  if (std::next(it) != nodes_.end()) neighbours.push_back(std::next(it)->second.get());
+  // The mean residual of k's image with `depth` aligned into its neighbours; infinity where none aligns.
+  const auto residual = [&](const cv::Mat& depth) {
+    tracking::ReferenceFrame ref;
+    ref.build(pyramidOf(k), camera_, depth, cv::Mat(), selection_);
+    double sum = 0;
+    int n = 0;
+    for (const Node* j : neighbours) {
+      const geometry::Sim3 S_j_k = graph_.pose(j->id).inverse() * graph_.pose(k.id);
+      // Projection ignores the scale: k's points in k's units, the translation brought to them.
+      const geometry::SE3 T_j_k(S_j_k.so3(), S_j_k.translation() / S_j_k.scale());
+      const tracking::TrackingResult r =
+          tracker_.track(ref, pyramidOf(*j), T_j_k, 0.0f, 0.0f, 0.0f, settings_.align_finest_level);
+      if (!r.ok) continue;
+      sum += r.residual_rms;
+      ++n;
+    }
+    return n > 0 && n == static_cast<int>(neighbours.size()) ? sum / n : std::numeric_limits<double>::infinity();
+  };
+  const double as_is = residual(k.depth_m), with = residual(corrected);
+  spdlog::debug("key-frame {}: depth correction of the refined depth: photometric residual {:.3f} as it is, {:.3f} "
+                "corrected", id, as_is, with);
+  return with <= as_is;
 }
 
 bool KeyframeGraph::latestPoses(publish::KeyframePosesReport& report) const {

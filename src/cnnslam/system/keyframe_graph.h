@@ -155,6 +155,13 @@ class KeyframeGraph : public publish::OutputSink {
     std::vector<depth::DepthSample> on_refined, on_network;
   };
   std::map<int, DepthSamples> bundleDepthSamples() const;
+  // After finish(): whether a depth correction of key-frame `id`'s refined depth (depth/depth_correction.h)
+  // makes it agree better with its neighbours' images than as it is. The key-frame, with either depth, is
+  // aligned into the key-frames before and after it (from their optimised relative poses); the correction is
+  // kept where the mean photometric residual of those alignments is not larger. The bundle's points judge a
+  // fit by points of the same solution, whose pose errors bend all of them alike; the images do not share
+  // them. A correction on the network's depth is not judged by the images (true).
+  bool correctionAgreesWithImages(int id, const depth::ChosenCorrection& correction);
   KeyframeGraphStats stats() const;
   // Any thread, while the run goes: the key-frame poses after the latest optimisation, when there was one
   // since `report.optimisation` (then `report` is replaced and true returned).

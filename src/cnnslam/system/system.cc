@@ -295,10 +295,14 @@ std::string System::finish(bool after_error) {
       keyframe_maps_->setKeyframeScales(scales);
       // Each key-frame's depth corrected by the bundle adjustment's points in it (depth/depth_correction.h).
       std::map<int, depth::ChosenCorrection> corrections;
-      int on_network = 0;
+      int on_network = 0, corrections_refused = 0;
       if (config_.depth_correction)
         for (const auto& [id, samples] : graph_->bundleDepthSamples())
           if (auto c = depth::fitDepthCorrectionOnBest(samples.on_refined, samples.on_network)) {
+            if (config_.depth_correction_image_check && !graph_->correctionAgreesWithImages(id, *c)) {
+              ++corrections_refused;
+              continue;
+            }
             on_network += c->base == depth::CorrectionBase::Network;
             corrections.emplace(id, *c);
           }
@@ -327,6 +331,7 @@ std::string System::finish(bool after_error) {
                      {"bundle_s", gs.bundle_s},
                      {"depth_corrections", corrections.size()},
                      {"depth_corrections_on_network", on_network},
+                     {"depth_corrections_refused_by_images", corrections_refused},
                      {"depth_correction_error", correction_error},
                      {"view_alignments_tried", gs.view_attempts},
                      {"loop_candidates", gs.loop_candidates},

@@ -69,6 +69,9 @@ struct SystemConfig {
   // The key-frame graph (view-overlap edges; loop closure; the bundle adjustment); off: the odometry alone.
   bool graph = true, loops = true, bundle = true;
   bool depth_correction = true;  // key-frame depth corrected by the bundle adjustment's points
+  // ... where a correction of the refined depth also makes the key-frame agree better with its neighbours'
+  // images (KeyframeGraph::correctionAgreesWithImages)
+  bool depth_correction_image_check = true;
   int width = 320, height = 240, levels = 4;  // processing resolution and pyramid levels
   tracking::KeyframePolicy keyframes;
   // The stages' own settings, with their defaults (each documented where it is declared). The mode presets

@@ -40,6 +40,7 @@ std::vector<std::pair<std::string, Field>> fields(SystemConfig& c) {
       {"graph.loops", &c.loops},
       {"graph.bundle", &c.bundle},
       {"graph.depth_correction", &c.depth_correction},
+      {"graph.depth_correction_image_check", &c.depth_correction_image_check},
       // The key-frame graph's own settings (keyframe_graph.h).
       {"graph.view_candidates", &g.view_candidates},
       {"graph.view_max_distance", &g.view_max_distance},
