@@ -98,7 +98,8 @@ void registerRun(CLI::App& root) {
   cmd->add_option("--load-map", args->load_map,
                   "Start in a map that --save-map wrote (same camera): relocalise in it and track in its frame");
   cmd->add_option("--serve", args->serve_port,
-                  "The live viewer in a browser on this port while the run goes (0: any free port; the URL is printed)")
+                  "The live viewer in a browser on this port while the run goes, with the model fused again after each "
+                  "optimisation (0: any free port; the URL is printed)")
       ->check(CLI::Range(0, 65535));
   cmd->add_option("--serve-address", args->serve_address,
                   "Address the viewer binds to (default 127.0.0.1: this machine only; 0.0.0.0: every interface)")

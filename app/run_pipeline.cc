@@ -64,8 +64,11 @@ RunOutcome runPipeline(const RunArgs& args) {
   system::KeyframeMapOptions maps;
   maps.folder = out / "keyframes";
   maps.keep = system::KeyframeMapOptions::Keep::ForEvaluation;
+  // The viewer shows the model as it is fused while the run goes.
+  system::SystemConfig config = args.config;
+  if (args.serve_port >= 0) config.live_model.enabled = true;
   // Creating the system loads the networks (and checks their cards) before anything is written.
-  system::System slam(source->camera(), args.config, input, maps);
+  system::System slam(source->camera(), config, input, maps);
   if (!args.load_map.empty()) slam.loadMap(args.load_map);
   if (!args.save_map.empty()) slam.recordMap();
   // With a network, the dataset's depth is read only for the evaluation, at the key-frames, after the run.
@@ -191,7 +194,7 @@ RunOutcome runPipeline(const RunArgs& args) {
   run["ended"] = ended;
   run["requested_depth_source"] = args.config.depth_source;
   // The whole configuration, so that the run can be repeated from this file (cnnslam run --config).
-  run["config"] = system::configToJson(args.config);
+  run["config"] = system::configToJson(config);
   run["keyframe_maps"] = {{"folder", "keyframes"},
                           {"depth_png_factor", maps.depth_png_factor},
                           {"files", "kf_NNNNNN_{depth,sigma,network}.png: 16-bit, value / 5000 = depth (or its "

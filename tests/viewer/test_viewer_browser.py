@@ -4,7 +4,8 @@
 
 1. Live: `cnnslam run --serve 0` on a rendered sequence; /api/state polled while it runs must show the frames
    as they are tracked (the trajectory as long as the frame count at every poll, the count rising during the
-   run), and /api/points and /api/frame.jpg must answer.
+   run), /api/state must hold a live global model (fused again while the run goes) before the run ends, and
+   /api/points and /api/frame.jpg must answer.
 2. The page: `cnnslam view --serve 0 RUN_DIR` on that run, loaded in the browser: no console message at all
    (errors, warnings, failed loads), and its screenshot shows the trajectory (the page draws it in a colour it
    uses for nothing else) and the points.
@@ -53,7 +54,7 @@ def live(tmp, seq):
                             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     url = url_from(proc, "viewer is at")
     check(url.startswith("http://127.0.0.1:"), f"the server binds to 127.0.0.1 by default ({url})")
-    polls, consistent, points_ok, frame_ok = [], True, False, False
+    polls, consistent, points_ok, frame_ok, live_model = [], True, False, False, None
     while proc.poll() is None:
         try:
             _, body = get(url + "api/state")
@@ -62,6 +63,8 @@ def live(tmp, seq):
         s = json.loads(body)
         polls.append(s["frames"])
         consistent &= len(s["trajectory"]) == s["frames"]
+        if s.get("model") and not s["model"]["final"] and s["model"]["points"] > 0:
+            live_model = s["model"]
         if s["frames"] > 20 and not points_ok:
             status, pts = get(url + "api/points")
             points_ok = status == 200 and len(pts) % 24 == 0
@@ -73,6 +76,7 @@ def live(tmp, seq):
     rising = sorted(set(p for p in polls if p > 0))
     check(len(rising) >= 3, f"the frame count rose while the run went on ({len(polls)} polls, counts {rising[:5]}...)")
     check(consistent, "at every poll the trajectory held every frame tracked so far")
+    check(live_model is not None, f"a live global model was shown while the run went on ({live_model})")
     check(points_ok, "/api/points answered float32 x y z r g b")
     check(frame_ok, "/api/frame.jpg answered a JPEG")
     return out

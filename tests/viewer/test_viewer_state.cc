@@ -154,3 +154,57 @@ TEST(ViewerState, AFinishedRunsModelIsShownByClassWithItsLegend) {
 }
 
 }  // namespace
+
+// The run's model (live, then final): its points stand for the key-frames fused into it, newer key-frames
+// show their own; with labels, the points by class and the legend.
+TEST(ViewerState, TheRunsModelStandsForItsKeyframesAndGivesTheLegend) {
+  viewer::ViewerSettings settings;
+  settings.point_stride_px = 4;
+  viewer::ViewerState s(camera::PinholeCamera(32, 24, 30, 30, 15.5, 11.5), settings);
+  const geometry::SE3 I;
+  s.onKeyframe(keyframe(0, I, false));
+  s.onKeyframe(keyframe(0, I, true));
+  s.onKeyframe(keyframe(1, I, false));
+  s.onKeyframe(keyframe(1, I, true));
+  EXPECT_TRUE(s.state()["model"].is_null());
+  EXPECT_EQ(s.state()["points"], 2u * 48u);
+
+  publish::ModelReport m;
+  m.optimisation = 3;
+  m.keyframe_ids = {0};  // key-frame 1 came after the fusion
+  m.positions_w = {Eigen::Vector3f(5, 0, 0), Eigen::Vector3f(6, 0, 0), Eigen::Vector3f(7, 0, 0)};
+  m.colours_bgr = {cv::Vec3b(255, 0, 0), cv::Vec3b(255, 0, 0), cv::Vec3b(255, 0, 0)};
+  m.labels = {1, 1, -1};
+  m.class_names = {"background", "chair"};
+  m.palette_bgr = {cv::Vec3b(0, 0, 0), cv::Vec3b(0, 255, 0)};
+  s.onModel(m);
+  nlohmann::json j = s.state();
+  ASSERT_FALSE(j["model"].is_null());
+  EXPECT_EQ(j["model"]["points"], 3u);
+  EXPECT_EQ(j["model"]["keyframes"], 1u);
+  EXPECT_EQ(j["model"]["final"], false);
+  EXPECT_EQ(j["points"], 3u + 48u);  // the model, and key-frame 1's own points
+  ASSERT_EQ(j["classes"].size(), 1u);
+  EXPECT_EQ(j["classes"][0]["name"], "chair");
+  EXPECT_EQ(j["classes"][0]["points"], 2u);
+
+  std::string bin = s.pointsBinary();
+  ASSERT_EQ(bin.size(), (3u + 48u) * 6 * sizeof(float));
+  float p[6];
+  std::memcpy(p, bin.data(), sizeof p);
+  EXPECT_FLOAT_EQ(p[0], 5.0f);
+  EXPECT_FLOAT_EQ(p[5], 1.0f);  // blue: the image's colour (BGR 255, 0, 0)
+  bin = s.pointsBinary(true);
+  std::memcpy(p, bin.data(), sizeof p);
+  EXPECT_FLOAT_EQ(p[4], 1.0f);  // green: the chair's palette colour
+  std::memcpy(p, bin.data() + 2 * sizeof p, sizeof p);
+  EXPECT_FLOAT_EQ(p[3], 0.5f);  // no class: grey
+
+  // The final model holds both key-frames.
+  m.final = true;
+  m.keyframe_ids = {0, 1};
+  s.onModel(m);
+  j = s.state();
+  EXPECT_EQ(j["model"]["final"], true);
+  EXPECT_EQ(j["points"], 3u);
+}

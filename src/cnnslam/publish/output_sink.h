@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
 #include <opencv2/core/mat.hpp>
 
 #include "cnnslam/geometry/se3.h"
@@ -72,12 +73,28 @@ struct KeyframePosesReport {
   std::map<int, geometry::Sim3> S_w_kf;
 };
 
+// The global model (paper Sec. 3.5) as it stands. While the run goes (when the system is asked for a live
+// model): fused again from the key-frames so far at their latest poses after an optimisation moved them or
+// new ones came, so that it follows every loop closure (no depth corrections, no mesh). After the run: the
+// final model, the points of map.ply.
+struct ModelReport {
+  bool final = false;
+  int optimisation = 0;            // the latest KeyframePosesReport::optimisation it was fused at
+  std::vector<int> keyframe_ids;   // the key-frames fused into it
+  std::vector<Eigen::Vector3f> positions_w;
+  std::vector<cv::Vec3b> colours_bgr;  // the images' colours
+  std::vector<int> labels;         // per point, its class (-1: none); empty without semantics
+  std::vector<std::string> class_names;  // by class id, with semantics
+  std::vector<cv::Vec3b> palette_bgr;    // by class id, with semantics
+};
+
 class OutputSink {
  public:
   virtual ~OutputSink() = default;
   virtual void onFrame(const FrameReport&) {}
   virtual void onKeyframe(const KeyframeReport&) {}
   virtual void onKeyframePoses(const KeyframePosesReport&) {}
+  virtual void onModel(const ModelReport&) {}
 };
 
 // Fans reports out to several sinks.
@@ -92,6 +109,9 @@ class SinkList : public OutputSink {
   }
   void onKeyframePoses(const KeyframePosesReport& r) override {
     for (auto* s : sinks_) s->onKeyframePoses(r);
+  }
+  void onModel(const ModelReport& r) override {
+    for (auto* s : sinks_) s->onModel(r);
   }
 
  private:

@@ -34,11 +34,87 @@ map::GlobalModel spilledModel(map::GlobalModelSettings settings) {
 }  // namespace
 
 ModelBuilder::ModelBuilder(camera::PinholeCamera processing_camera, cnn::Segmenter* segmenter,
-                           map::GlobalModelSettings settings, std::optional<map::MeshSettings> mesh)
+                           map::GlobalModelSettings settings, std::optional<map::MeshSettings> mesh,
+                           LiveModelSettings live)
     : camera_(std::move(processing_camera)),
       segmenter_(segmenter),
       model_(spilledModel(std::move(settings))),
-      mesh_settings_(mesh) {}
+      mesh_settings_(mesh),
+      live_(live) {
+  if (live_.enabled && !(live_.max_cpu_share > 0 && live_.max_cpu_share <= 1))
+    throw Error("global_model.live_cpu_share must be in (0, 1], is " + std::to_string(live_.max_cpu_share));
+}
+
+void ModelBuilder::onFrame(const publish::FrameReport&) { fuseLive(); }
+
+void ModelBuilder::onKeyframePoses(const publish::KeyframePosesReport& r) {
+  if (!live_.enabled) return;
+  graph_poses_ = r.S_w_kf;
+  optimisation_ = r.optimisation;
+  live_stale_ = true;
+  fuseLive();
+}
+
+geometry::Sim3 ModelBuilder::livePose(int id) const {
+  if (const auto g = graph_poses_.find(id); g != graph_poses_.end()) return g->second;
+  const geometry::SE3& T_w_k = keyframes_.at(id).second;
+  // Not in the graph yet: where the odometry has it from its parent, the parent where the graph has it.
+  if (const auto p = parents_.find(id); p != parents_.end())
+    if (const auto gp = graph_poses_.find(p->second); gp != graph_poses_.end())
+      if (const auto kp = keyframes_.find(p->second); kp != keyframes_.end())
+        return gp->second * geometry::Sim3::fromSE3(kp->second.second.inverse() * T_w_k);
+  return geometry::Sim3::fromSE3(T_w_k);
+}
+
+void ModelBuilder::fuseLive() {
+  if (!live_.enabled || !live_stale_ || keyframes_.empty()) return;  // (off once the run is over)
+  const auto t0 = std::chrono::steady_clock::now();
+  if (t0 < next_live_) return;
+  // Fused at the latest poses, then put back where the final model starts from (the odometry's poses,
+  // exactly as added): the final model does not depend on when the live ones were made.
+  for (const auto& [id, kf] : keyframes_) model_.setKeyframePose(id, livePose(id));
+  const std::vector<map::ModelPoint> points = model_.fuse();
+  for (const auto& [id, kf] : keyframes_) model_.setKeyframePose(id, geometry::Sim3::fromSE3(kf.second));
+  auto made = std::make_shared<const publish::ModelReport>(report(points, false));
+  const auto t1 = std::chrono::steady_clock::now();
+  next_live_ = t1 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                        (t1 - t0) * ((1 - live_.max_cpu_share) / live_.max_cpu_share));
+  live_stale_ = false;
+  std::lock_guard<std::mutex> lock(live_mutex_);
+  latest_ = std::move(made);
+  ++latest_serial_;
+}
+
+bool ModelBuilder::latestLiveModel(long& serial, std::shared_ptr<const publish::ModelReport>& model) const {
+  std::lock_guard<std::mutex> lock(live_mutex_);
+  if (!latest_ || latest_serial_ == serial) return false;
+  serial = latest_serial_;
+  model = latest_;
+  return true;
+}
+
+publish::ModelReport ModelBuilder::report(const std::vector<map::ModelPoint>& points, bool final) const {
+  publish::ModelReport r;
+  r.final = final;
+  r.optimisation = optimisation_;
+  for (const auto& [id, kf] : keyframes_) r.keyframe_ids.push_back(id);
+  r.positions_w.reserve(points.size());
+  r.colours_bgr.reserve(points.size());
+  const bool semantic = segmenter_ && model_.numClasses() > 0;
+  if (semantic) {
+    r.labels.reserve(points.size());
+    r.class_names = segmenter_->classNames();
+    r.palette_bgr = segmenter_->paletteBgr();
+  }
+  for (const map::ModelPoint& p : points) {
+    r.positions_w.push_back(p.position_w);
+    r.colours_bgr.push_back(p.colour_bgr);
+    if (semantic) r.labels.push_back(p.label);
+  }
+  return r;
+}
+
+publish::ModelReport ModelBuilder::finalReport() const { return report(points_, true); }
 
 void ModelBuilder::onKeyframe(const publish::KeyframeReport& r) {
   if (!r.final || r.depth_m.empty() || r.image_bgr.empty()) return;
@@ -55,13 +131,17 @@ void ModelBuilder::onKeyframe(const publish::KeyframeReport& r) {
   }
   model_.setKeyframe(r.id, r.T_w_kf, r.depth_m, r.depth_var_m2, r.image_bgr, camera_, probabilities);
   keyframes_[r.id] = {r.frame_index, r.T_w_kf};
+  parents_[r.id] = r.parent_id;
+  live_stale_ = true;
   // The maps are shared with the report (no copy); the network's over the refined is taken only where a
   // correction on the network's depth asks for it.
   if (!r.network_depth_m.empty() && r.network_depth_m.size() == r.depth_m.size())
     depths_[r.id] = {r.depth_m, r.network_depth_m};
+  fuseLive();
 }
 
 void ModelBuilder::setKeyframePoses(const std::map<int, geometry::Sim3>& S_w_kf) {
+  live_.enabled = false;  // the run is over: keyframes_ now holds the final poses
   for (const auto& [id, S] : S_w_kf) {
     if (!model_.setKeyframePose(id, S)) continue;
     // The evaluation projects world points into the key-frame: its rigid pose (depths in world units).

@@ -138,7 +138,8 @@ System::System(const camera::PinholeCamera& input_camera, SystemConfig config, S
   sinks_.add(keyframe_writer_.get());
   odometry_ = std::make_unique<Odometry>(input_camera, settings, *depth_source_, sinks_);
   model_ = std::make_unique<ModelBuilder>(odometry_->processingCamera(), segmenter_.get(), config_.global_model,
-                                          config_.mesh ? std::optional<map::MeshSettings>(config_.mesh_settings) : std::nullopt);
+                                          config_.mesh ? std::optional<map::MeshSettings>(config_.mesh_settings) : std::nullopt,
+                                          config_.live_model);
   model_worker_ = std::make_unique<publish::AsyncSink>(*model_, "global model");
   sinks_.add(model_worker_.get());
   if (c.graph) {
@@ -242,6 +243,9 @@ publish::FrameReport System::track(const data::Frame& frame) {
   publish::FrameReport r = odometry_->process(frame);
   // The graph's latest poses, on the frame thread as every report (the graph optimises on its own thread).
   if (graph_ && graph_->latestPoses(published_poses_)) sinks_.onKeyframePoses(published_poses_);
+  // The live model, fused on the model's thread at the latest poses.
+  std::shared_ptr<const publish::ModelReport> live_model;
+  if (model_->latestLiveModel(live_model_serial_, live_model)) sinks_.onModel(*live_model);
   keyframe_writer_->check();  // a full disk, say: stop now rather than at the end
   model_worker_->check();
   return r;
@@ -368,6 +372,7 @@ std::string System::buildModel() {
     spdlog::error("global model: {}", e.what());
     return e.what();
   }
+  sinks_.onModel(model_->finalReport());
   return {};
 }
 

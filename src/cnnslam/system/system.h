@@ -30,6 +30,7 @@
 #include "cnnslam/publish/recorder.h"
 #include "cnnslam/system/cnn_depth_source.h"
 #include "cnnslam/system/keyframe_graph.h"
+#include "cnnslam/system/model_builder.h"
 #include "cnnslam/system/odometry.h"
 #include "cnnslam/tracking/keyframe_policy.h"
 
@@ -85,6 +86,9 @@ struct SystemConfig {
   map::GlobalModelSettings global_model;
   bool mesh = true;
   map::MeshSettings mesh_settings;
+  // The model fused again while the run goes, reported to the sinks (onModel; `cnnslam run --serve` turns
+  // it on for the viewer). The final model is reported after buildModel() either way.
+  LiveModelSettings live_model;
 };
 
 // What the system needs to know of its input beyond the camera.
@@ -187,6 +191,7 @@ class System {
   std::unique_ptr<Odometry> odometry_;
   std::unique_ptr<ModelBuilder> model_;
   std::unique_ptr<publish::AsyncSink> model_worker_;
+  long live_model_serial_ = 0;
   std::unique_ptr<KeyframeGraph> graph_;
   bool started_ = false, finished_ = false, graph_used_ = false;
   std::string finish_error_;

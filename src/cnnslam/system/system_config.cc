@@ -139,6 +139,8 @@ std::vector<std::pair<std::string, Field>> fields(SystemConfig& c) {
       {"global_model.mesh", &c.mesh},
       {"global_model.mesh_voxel_spacings", &c.mesh_settings.voxel_spacings},
       {"global_model.mesh_truncation_voxels", &c.mesh_settings.truncation_voxels},
+      {"global_model.live", &c.live_model.enabled},
+      {"global_model.live_cpu_share", &c.live_model.max_cpu_share},
   };
 }
 

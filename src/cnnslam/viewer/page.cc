@@ -1,6 +1,7 @@
 // The viewer's page: three.js (global THREE, r111 as Debian ships it) with OrbitControls; polls /api/state,
 // redraws the trajectory (every frame, re-placed after each optimisation), the key-frames as frustums and
-// the points; shows the current frame and the counts.
+// the points (the global model where the run reports one, live or final); shows the current frame, the counts
+// and, with semantic labels, the classes' legend.
 #include "cnnslam/viewer/web_server.h"
 
 namespace cnnslam::viewer {
@@ -22,7 +23,7 @@ const char* viewerPage() {
 <body>
 <div id="panel"><b>cnnslam</b> <span id="status">connecting</span><br>
 frames <span id="frames">0</span> &middot; key-frames <span id="kfs">0</span> &middot; lost <span id="lost">0</span>
-&middot; <span id="fps">0</span> fps<br>points <span id="points">0</span> &middot; <span id="tracking"></span>
+&middot; <span id="fps">0</span> fps<br>points <span id="points">0</span> <span id="model"></span> &middot; <span id="tracking"></span>
 <div id="classes"><button id="colouring" type="button">colour by class</button><div id="legend"></div></div></div>
 <img id="frame" alt="current frame">
 <script src="/three.min.js"></script>
@@ -52,7 +53,7 @@ const pointGeom = new THREE.BufferGeometry();
 scene.add(new THREE.Points(pointGeom, new THREE.PointsMaterial({ size: 2, sizeAttenuation: false, vertexColors: THREE.VertexColors })));
 
 // ?colour=class: the model by class from the start (a link to that view).
-let fitted = false, pointsAt = -1, pointsBusy = false, lastPointsFetch = 0, legendShown = false;
+let fitted = false, pointsAt = -1, pointsBusy = false, lastPointsFetch = 0, legendShown = "";
 let byClass = new URLSearchParams(window.location.search).get("colour") === "class";
 function colouringLabel() {
   document.getElementById("colouring").textContent = byClass ? "colour by image" : "colour by class";
@@ -64,12 +65,14 @@ document.getElementById("colouring").addEventListener("click", () => {
   pointsAt = -1;  // fetched again in the other colours
   lastPointsFetch = 0;
 });
-// The classes' legend (a finished run with semantic labels): swatch, name, points.
+// The classes' legend (a run with semantic labels): swatch, name, points; drawn again when the model changes.
 function legend(classes) {
-  if (legendShown || classes.length === 0) return;
-  legendShown = true;
+  const shown = JSON.stringify(classes);
+  if (shown === legendShown || classes.length === 0) return;
+  legendShown = shown;
   document.getElementById("classes").style.display = "block";
   const box = document.getElementById("legend");
+  box.replaceChildren();
   for (const c of classes) {
     const row = document.createElement("div");
     const sw = document.createElement("span");
@@ -129,6 +132,8 @@ async function poll() {
     document.getElementById("lost").textContent = s.lost;
     document.getElementById("fps").textContent = s.fps.toFixed(1);
     document.getElementById("points").textContent = s.points;
+    document.getElementById("model").textContent =
+      s.model ? "(model of " + s.model.keyframes + " key-frames" + (s.model.final ? ")" : ", live)") : "";
     document.getElementById("tracking").textContent =
       s.current.index < 0 ? "" : "frame " + s.current.index + (s.current.tracked ? " tracked" : " lost" + (s.current.failure ? ": " + s.current.failure : ""));
     const pos = new Float32Array(3 * s.trajectory.length);

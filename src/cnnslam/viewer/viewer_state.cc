@@ -87,6 +87,57 @@ void ViewerState::onKeyframePoses(const publish::KeyframePosesReport& r) {
   ++version_;
 }
 
+namespace {
+Eigen::Vector3f rgb(const cv::Vec3b& bgr) { return {bgr[2] / 255.0f, bgr[1] / 255.0f, bgr[0] / 255.0f}; }
+}  // namespace
+
+nlohmann::json ViewerState::legend(const std::vector<int>& labels, const std::vector<Eigen::Vector3f>& class_colours,
+                                   const std::vector<std::string>& names) {
+  std::map<int, std::pair<Eigen::Vector3f, std::size_t>> counted;  // label -> colour, points
+  for (std::size_t i = 0; i < labels.size() && i < class_colours.size(); ++i) {
+    if (labels[i] < 0) continue;
+    auto [it, added] = counted.try_emplace(labels[i], class_colours[i], 0);
+    ++it->second.second;
+  }
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& [label, entry] : counted) {
+    const std::string name = label < static_cast<int>(names.size()) ? names[static_cast<std::size_t>(label)]
+                                                                    : "class " + std::to_string(label);
+    out.push_back({{"id", label},
+                   {"name", name},
+                   {"colour", {entry.first.x(), entry.first.y(), entry.first.z()}},
+                   {"points", entry.second}});
+  }
+  return out;
+}
+
+void ViewerState::onModel(const publish::ModelReport& r) {
+  // Converted outside the lock: the server may be reading the last one.
+  const std::size_t n = std::min(r.positions_w.size(), r.colours_bgr.size());
+  std::vector<Eigen::Vector3f> points(r.positions_w.begin(), r.positions_w.begin() + static_cast<long>(n));
+  std::vector<Eigen::Vector3f> colours, class_colours;
+  colours.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) colours.push_back(rgb(r.colours_bgr[i]));
+  nlohmann::json classes = nlohmann::json::array();
+  if (r.labels.size() == n && !r.palette_bgr.empty()) {
+    class_colours.reserve(n);
+    for (int label : r.labels)
+      class_colours.push_back(label >= 0 && label < static_cast<int>(r.palette_bgr.size())
+                                  ? rgb(r.palette_bgr[static_cast<std::size_t>(label)])
+                                  : Eigen::Vector3f(0.5f, 0.5f, 0.5f));
+    classes = legend(r.labels, class_colours, r.class_names);
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  model_points_ = std::move(points);
+  model_colours_ = std::move(colours);
+  model_class_colours_ = std::move(class_colours);
+  model_keyframes_ = r.keyframe_ids;
+  std::sort(model_keyframes_.begin(), model_keyframes_.end());
+  classes_ = std::move(classes);
+  model_ = {{"points", n}, {"keyframes", r.keyframe_ids.size()}, {"final", r.final}, {"optimisation", r.optimisation}};
+  ++version_;
+}
+
 void ViewerState::setCurrentImage(const cv::Mat& bgr) {
   if (bgr.empty() || bgr.type() != CV_8UC3) return;
   const auto now = std::chrono::steady_clock::now();
@@ -141,10 +192,12 @@ nlohmann::json ViewerState::state() const {
   j["keyframe_poses"] = std::move(kfs);
   j["camera"] = {{"width", camera_.width()}, {"height", camera_.height()}, {"fx", camera_.fx()},
                  {"fy", camera_.fy()},       {"cx", camera_.cx()},         {"cy", camera_.cy()}};
-  std::size_t points = static_points_.size();
-  for (const auto& [id, k] : keyframes_) points += k.points_kf.size();
+  std::size_t points = model_points_.size();
+  for (const auto& [id, k] : keyframes_)
+    if (!inModel(id)) points += k.points_kf.size();
   j["points"] = points;
   j["classes"] = classes_;
+  j["model"] = model_;
   j["version"] = version_;
   return j;
 }
@@ -155,10 +208,11 @@ std::string ViewerState::pointsBinary(bool by_class) const {
   const auto put = [&](const Eigen::Vector3f& p, const Eigen::Vector3f& c) {
     v.insert(v.end(), {p.x(), p.y(), p.z(), c.x(), c.y(), c.z()});
   };
-  const std::vector<Eigen::Vector3f>& static_colours =
-      by_class && !static_class_colours_.empty() ? static_class_colours_ : static_colours_;
-  for (std::size_t i = 0; i < static_points_.size(); ++i) put(static_points_[i], static_colours[i]);
+  const std::vector<Eigen::Vector3f>& model_colours =
+      by_class && !model_class_colours_.empty() ? model_class_colours_ : model_colours_;
+  for (std::size_t i = 0; i < model_points_.size(); ++i) put(model_points_[i], model_colours[i]);
   for (const auto& [id, k] : keyframes_) {
+    if (inModel(id)) continue;
     const Eigen::Matrix3f R = (k.T_w_kf.block<3, 3>(0, 0) * k.scale).cast<float>();
     const Eigen::Vector3f t = k.T_w_kf.block<3, 1>(0, 3).cast<float>();
     for (std::size_t i = 0; i < k.points_kf.size(); ++i) put(R * k.points_kf[i] + t, k.colours[i]);
@@ -208,35 +262,27 @@ std::unique_ptr<ViewerState> ViewerState::fromRunFolder(const fs::path& dir) {
   }
   if (fs::is_regular_file(dir / "map.ply", ec))
     for (const map::ModelPoint& m : map::readModelPly(dir / "map.ply")) {
-      s.static_points_.push_back(m.position_w);
-      s.static_colours_.emplace_back(m.colour_bgr[2] / 255.0f, m.colour_bgr[1] / 255.0f, m.colour_bgr[0] / 255.0f);
+      s.model_points_.push_back(m.position_w);
+      s.model_colours_.push_back(rgb(m.colour_bgr));
     }
   // The same model by class (ModelBuilder writes both from one point list): colours and the legend.
-  if (fs::is_regular_file(dir / "map_semantic.ply", ec) && !s.static_points_.empty()) {
+  if (fs::is_regular_file(dir / "map_semantic.ply", ec) && !s.model_points_.empty()) {
     const std::vector<map::ModelPoint> semantic = map::readModelPly(dir / "map_semantic.ply");
-    if (semantic.size() != s.static_points_.size())
+    if (semantic.size() != s.model_points_.size())
       throw Error(dir / "map_semantic.ply", std::to_string(semantic.size()) + " points, map.ply has " +
-                                                std::to_string(s.static_points_.size()) + ": not the same model");
+                                                std::to_string(s.model_points_.size()) + ": not the same model");
     std::vector<std::string> names;
     if (run.contains("global_model") && run["global_model"].contains("semantic"))
       names = run["global_model"]["semantic"].value("classes", std::vector<std::string>{});
-    std::map<int, std::pair<Eigen::Vector3f, std::size_t>> legend;  // label -> colour, points
+    std::vector<int> labels;
     for (const map::ModelPoint& m : semantic) {
-      const Eigen::Vector3f c(m.colour_bgr[2] / 255.0f, m.colour_bgr[1] / 255.0f, m.colour_bgr[0] / 255.0f);
-      s.static_class_colours_.push_back(c);
-      if (m.label < 0) continue;
-      auto [it, added] = legend.try_emplace(m.label, c, 0);
-      ++it->second.second;
+      s.model_class_colours_.push_back(rgb(m.colour_bgr));
+      labels.push_back(m.label);
     }
-    for (const auto& [label, entry] : legend) {
-      const std::string name = label < static_cast<int>(names.size()) ? names[static_cast<std::size_t>(label)]
-                                                                      : "class " + std::to_string(label);
-      s.classes_.push_back({{"id", label},
-                            {"name", name},
-                            {"colour", {entry.first.x(), entry.first.y(), entry.first.z()}},
-                            {"points", entry.second}});
-    }
+    s.classes_ = legend(labels, s.model_class_colours_, names);
   }
+  if (!s.model_points_.empty())
+    s.model_ = {{"points", s.model_points_.size()}, {"keyframes", s.keyframes_.size()}, {"final", true}, {"optimisation", 0}};
   if (run.contains("counts")) s.lost_ = run["counts"].value("lost_frames", 0);
   if (run.contains("timing")) s.fixed_fps_ = run["timing"].value("fps", 0.0);
   s.status_ = "finished run " + dir.string() + " (" + run.value("ended", std::string("?")) + ")";
