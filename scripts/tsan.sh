@@ -24,8 +24,10 @@ trap 'rm -rf "$work"' EXIT
 synth="$build/app/cnnslam"
 [ -x build/app/cnnslam ] && synth=build/app/cnnslam
 "$synth" synth --frames 90 --width 320 --height 240 --seed 3 --out "$work/syn" > /dev/null
+# With the live model: fused on the model's thread, read on the frame thread.
+printf 'global_model:\n  live: true\n' > "$work/live.yaml"
 "$build/app/cnnslam" run --no-progress --async --depth-source simulated --dataset "$work/syn" --out "$work/out" \
-  > "$work/log" 2>&1 || { cat "$work/log"; echo "tsan: the pipeline run failed"; exit 1; }
+  --config "$work/live.yaml" > "$work/log" 2>&1 || { cat "$work/log"; echo "tsan: the pipeline run failed"; exit 1; }
 # The simulated network is fast, so it runs in the frame loop; the real one runs on its own thread.
 shared=${CNNSLAM_SHARED_DIR:-../shared}
 if [ -f "$shared/models/pydnet-matterport/pydnet_matterport_640x448.onnx" ] && [ -d "$shared/data/7scenes-redkitchen-a" ]; then
