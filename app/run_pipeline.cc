@@ -15,7 +15,6 @@
 #include "cnnslam/io/video_source.h"
 #include "cnnslam/system/run_evaluation.h"
 #include "cnnslam/system/run_files.h"
-#include "cnnslam/system/system_config.h"
 #include "cnnslam/util/atomic_file.h"
 #include "cnnslam/util/error.h"
 #include "cnnslam/util/process_memory.h"
@@ -26,12 +25,6 @@
 
 namespace cnnslam::app {
 namespace fs = std::filesystem;
-
-namespace {
-// The run did what it could with its input (finished, or stopped by a signal), as opposed to an error or
-// a failure; run.json's "ended" says which.
-bool fine(const std::string& ended) { return ended == "completed" || ended.rfind("interrupted", 0) == 0; }
-}  // namespace
 
 RunOutcome runPipeline(const RunArgs& args) {
   // From here to the last file: a signal stops the run the same way whatever it is doing.
@@ -143,15 +136,7 @@ RunOutcome runPipeline(const RunArgs& args) {
   // A stop asked for at any time before the files (while the networks loaded, or during finish()).
   if (!failed && ended == "completed" && util::StopSignals::requested())
     ended = std::string("interrupted (") + util::StopSignals::name(util::StopSignals::signal()) + ")";
-  {
-    // Honest endings: a run that tracked nothing, or lost most of its frames, did not work.
-    const auto& st = slam.stats();
-    const bool stopped = ended.rfind("interrupted", 0) == 0;
-    if (ended == "completed" && st.frames == 0) ended = "failed: the input gave no frames";
-    else if ((ended == "completed" || stopped) && st.frames > 0 && 2 * st.lost_frames > st.frames)
-      ended = "failed: " + std::to_string(st.lost_frames) + " of " + std::to_string(st.frames) +
-              " frames lost (the log says why for each)";
-  }
+  ended = system::judgeEnding(ended, slam.stats());
   const std::string live_error = live_trajectory.close();
   if (!live_error.empty()) spdlog::warn("{}", live_error);
   progress.finish();
@@ -164,11 +149,10 @@ RunOutcome runPipeline(const RunArgs& args) {
   system::RunFiles files = system::writeRunFiles(slam, out, dataset);
   std::vector<std::string> written = files.written;
   written.push_back("keyframes/");  // written as the run went
+  ended = system::endingAfterFiles(ended, files);
   const auto failed_output = [&](const std::string& what) {
-    if (fine(ended)) ended = "error: " + what;
+    if (system::endedFine(ended)) ended = "error: " + what;
   };
-  for (const std::string& e : files.errors) failed_output(e);
-  if (!files.model_error.empty()) failed_output(files.model_error);
   if (!args.save_map.empty()) {
     try {
       slam.saveMap(args.save_map);
@@ -178,7 +162,7 @@ RunOutcome runPipeline(const RunArgs& args) {
       failed_output(e.what());
     }
   }
-  nlohmann::json run = slam.report();
+  nlohmann::json run = system::runJson(slam, files, source->describe(), ended);
   if (run.contains("global_model") && files.model_error.empty()) {
     const nlohmann::json& m = run["global_model"];
     std::printf("  global model: %zu points from %d key-frames (%zu seen by several)", m["points"].get<size_t>(),
@@ -190,11 +174,7 @@ RunOutcome runPipeline(const RunArgs& args) {
     std::printf("\n");
   }
   const auto& stats = slam.stats();
-  run["input"] = source->describe();
-  run["ended"] = ended;
   run["requested_depth_source"] = args.config.depth_source;
-  // The whole configuration, so that the run can be repeated from this file (cnnslam run --config).
-  run["config"] = system::configToJson(config);
   run["keyframe_maps"] = {{"folder", "keyframes"},
                           {"depth_png_factor", maps.depth_png_factor},
                           {"files", "kf_NNNNNN_{depth,sigma,network}.png: 16-bit, value / 5000 = depth (or its "
@@ -226,16 +206,12 @@ RunOutcome runPipeline(const RunArgs& args) {
   if (files.evaluation) {
     const system::RunEvaluation& ev = *files.evaluation;
     std::printf("%s", ev.printed.c_str());
-    run["ate_rmse_m"] = ev.ate_rmse_m;
-    if (!ev.ate_rmse_m_odometry.is_null()) run["ate_rmse_m_odometry"] = ev.ate_rmse_m_odometry;
     for (const auto& r : ev.ate) {
       if (r.alignment == eval::Alignment::SE3) outcome.ate_se3_rmse_m = r.error_m.rmse;
       if (r.alignment == eval::Alignment::Sim3) outcome.ate_sim3_rmse_m = r.error_m.rmse;
     }
     outcome.has_ate = true;
   }
-  // The run's own outputs stand; run.json says what could not be evaluated.
-  if (!files.evaluation_error.empty()) run["evaluation_error"] = files.evaluation_error;
   try {
     util::writeTextAtomic(out / "run.json", run.dump(2) + "\n");
     written.push_back("run.json");
@@ -249,7 +225,7 @@ RunOutcome runPipeline(const RunArgs& args) {
     list += name;
   }
   std::printf("  wrote %s/{%s}\n", out.string().c_str(), list.c_str());
-  if (!fine(ended)) throw Error("run " + ended);
+  if (!system::endedFine(ended)) throw Error("run " + ended);
   return outcome;
 }
 

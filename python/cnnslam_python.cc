@@ -146,13 +146,10 @@ class PySystem {
     {
       py::gil_scoped_release release;
       files = system::writeRunFiles(*system_, out, nullptr);
-      run = system_->report();
+      const std::string ended =
+          system::endingAfterFiles(system::judgeEnding("completed", system_->stats()), files);
+      run = system::runJson(*system_, files, "the Python frames", ended);
     }
-    run["input"] = "the Python frames";
-    run["ended"] = files.errors.empty() && files.model_error.empty()
-                       ? "completed"
-                       : "error: " + (files.errors.empty() ? files.model_error : files.errors.front());
-    run["config"] = system::configToJson(system_->config());
     util::writeTextAtomic(out / "run.json", run.dump(2) + "\n");
     files.written.push_back("run.json");
     if (!files.errors.empty()) throw Error("save: " + files.errors.front());

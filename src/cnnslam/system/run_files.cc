@@ -7,6 +7,7 @@
 #include "cnnslam/eval/plot_svg.h"
 #include "cnnslam/io/trajectory_tum.h"
 #include "cnnslam/system/model_builder.h"
+#include "cnnslam/system/system_config.h"
 #include "cnnslam/util/atomic_file.h"
 #include "cnnslam/util/error.h"
 
@@ -106,6 +107,38 @@ RunFiles writeRunFiles(System& slam, const fs::path& out, io::Dataset* dataset) 
                             eval::trajectoryPlotSvg(slam.trajectory(), "cnnslam " + slam.mode() + " (no ground truth)"));
     });
   return files;
+}
+
+bool endedFine(const std::string& ended) { return ended == "completed" || ended.rfind("interrupted", 0) == 0; }
+
+std::string judgeEnding(const std::string& ended, const OdometryStats& st) {
+  if (!endedFine(ended)) return ended;
+  if (st.frames == 0) return ended == "completed" ? "failed: the input gave no frames" : ended;
+  if (2 * st.lost_frames > st.frames)
+    return "failed: " + std::to_string(st.lost_frames) + " of " + std::to_string(st.frames) +
+           " frames lost (the log says why for each)";
+  return ended;
+}
+
+std::string endingAfterFiles(const std::string& ended, const RunFiles& files) {
+  if (!endedFine(ended)) return ended;
+  if (!files.errors.empty()) return "error: " + files.errors.front();
+  if (!files.model_error.empty()) return "error: " + files.model_error;
+  return ended;
+}
+
+nlohmann::json runJson(const System& slam, const RunFiles& files, const std::string& input, const std::string& ended) {
+  nlohmann::json run = slam.report();
+  run["input"] = input;
+  run["ended"] = ended;
+  run["config"] = configToJson(slam.config());
+  if (files.evaluation) {
+    run["ate_rmse_m"] = files.evaluation->ate_rmse_m;
+    if (!files.evaluation->ate_rmse_m_odometry.is_null()) run["ate_rmse_m_odometry"] = files.evaluation->ate_rmse_m_odometry;
+  }
+  // The run's own outputs stand; run.json says what could not be evaluated.
+  if (!files.evaluation_error.empty()) run["evaluation_error"] = files.evaluation_error;
+  return run;
 }
 
 }  // namespace cnnslam::system

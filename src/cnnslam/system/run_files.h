@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "cnnslam/io/frame_source.h"
 #include "cnnslam/system/run_evaluation.h"
 #include "cnnslam/system/system.h"
@@ -35,5 +37,19 @@ struct RunFiles {
 // After system.finish(): writes the trajectories, builds the global model (System::buildModel) and writes it,
 // and evaluates against `dataset` where it has ground truth (nullptr: none). `out` must exist.
 RunFiles writeRunFiles(System& system, const std::filesystem::path& out, io::Dataset* dataset);
+
+// How a run ended, as run.json's "ended" says it: "completed", "interrupted (SIGINT)" (or another signal),
+// "failed: ..." or "error: ...". Fine: the run did what it could with its input (completed or interrupted).
+bool endedFine(const std::string& ended);
+// Honest endings: a run that tracked no frame, or lost more than half of them, did not work ("failed: ...",
+// unless it ended in an error already).
+std::string judgeEnding(const std::string& ended, const OdometryStats& stats);
+// A fine ending becomes the first output's error where one could not be written (or the model not made).
+std::string endingAfterFiles(const std::string& ended, const RunFiles& files);
+
+// run.json, the same for every front end: the system's report (System::report()) with the input, how the run
+// ended, the whole configuration (so that the run can be repeated from this file: cnnslam run --config), and
+// the evaluation's ATE or why there is none.
+nlohmann::json runJson(const System& system, const RunFiles& files, const std::string& input, const std::string& ended);
 
 }  // namespace cnnslam::system
