@@ -9,6 +9,7 @@
 
 #include <filesystem>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 
@@ -94,6 +95,7 @@ class PySystem {
     input.has_depth = with_depth;
     input.describe = "the Python frames";
     system_ = std::make_unique<system::System>(camera, c, input);
+    system_->addSink(&model_sink_);
   }
 
   py::object track(const py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>& bgr,
@@ -191,6 +193,37 @@ class PySystem {
     return out;
   }
 
+  // The latest global model the system reported (the final one after finish(); while the run goes, with
+  // global_model.live, the live one), or None: positions (N x 3 float32, world), colours (N x 3 uint8 RGB),
+  // labels (N int32, -1 none; with semantics) and class_names, final, keyframes.
+  py::object model() const {
+    std::shared_ptr<const publish::ModelReport> m = model_sink_.latest();
+    if (!m) return py::none();
+    const auto n = static_cast<py::ssize_t>(m->positions_w.size());
+    py::array_t<float> positions({n, static_cast<py::ssize_t>(3)});
+    py::array_t<std::uint8_t> colours({n, static_cast<py::ssize_t>(3)});
+    auto p = positions.mutable_unchecked<2>();
+    auto c = colours.mutable_unchecked<2>();
+    for (py::ssize_t i = 0; i < n; ++i)
+      for (int k = 0; k < 3; ++k) {
+        p(i, k) = m->positions_w[static_cast<std::size_t>(i)][k];
+        c(i, k) = m->colours_bgr[static_cast<std::size_t>(i)][2 - k];
+      }
+    py::dict d;
+    d["positions"] = positions;
+    d["colours"] = colours;
+    d["final"] = m->final;
+    d["keyframes"] = m->keyframe_ids;
+    if (!m->labels.empty()) {
+      py::array_t<std::int32_t> labels(n);
+      auto l = labels.mutable_unchecked<1>();
+      for (py::ssize_t i = 0; i < n; ++i) l(i) = m->labels[static_cast<std::size_t>(i)];
+      d["labels"] = labels;
+      d["class_names"] = m->class_names;
+    }
+    return d;
+  }
+
   std::string mode() const { return system_->mode(); }
   py::dict stats() const {
     const auto& s = system_->stats();
@@ -225,6 +258,24 @@ class PySystem {
     return depth_m;
   }
 
+  // Keeps the latest model report (the system calls it on the thread that tracks or finishes).
+  class ModelSink : public publish::OutputSink {
+   public:
+    void onModel(const publish::ModelReport& r) override {
+      auto copy = std::make_shared<const publish::ModelReport>(r);
+      std::lock_guard<std::mutex> lock(mutex_);
+      latest_ = std::move(copy);
+    }
+    std::shared_ptr<const publish::ModelReport> latest() const {
+      std::lock_guard<std::mutex> lock(mutex_);
+      return latest_;
+    }
+
+   private:
+    mutable std::mutex mutex_;
+    std::shared_ptr<const publish::ModelReport> latest_;
+  };
+  ModelSink model_sink_;  // before system_: the system reports to it until it goes
   std::unique_ptr<system::System> system_;
   bool with_depth_ = false, finished_ = false;
   int index_ = 0;
@@ -264,6 +315,11 @@ PYBIND11_MODULE(cnnslam, m) {
            "A folder holding files is refused unless overwrite")
       .def("trajectory", &PySystem::trajectory, "After finish(): N x 8 rows t tx ty tz qx qy qz qw (after the pose graph)")
       .def("keyframes", &PySystem::keyframes, "After finish(): per key-frame a dict: id, pose (4x4), scale, depth")
+      .def("model", &PySystem::model,
+           "The latest global model the system reported, or None: a dict of positions (N x 3 float32), colours "
+           "(N x 3 uint8 RGB), final, keyframes, and labels / class_names with semantics. After finish() the final "
+           "model (map.ply's points); while the run goes, with config global_model.live, the model fused again "
+           "after each optimisation")
       .def_property_readonly("mode", &PySystem::mode)
       .def("stats", &PySystem::stats);
 }

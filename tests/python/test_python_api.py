@@ -8,7 +8,8 @@
    (skipped, saying so, when ../shared is absent).
 3. Bad input: a wrong image shape and an unknown configuration key are cnnslam.Error, not a crash.
 save() writes what `cnnslam run --out` writes (the same trajectory.txt and map.ply) and refuses a folder
-holding files unless overwrite=True.
+holding files unless overwrite=True. model(): the final model (map.ply's points) after finish(); with
+global_model.live, a live one while the run goes.
 Exit 0 on success, 1 on a failure (parts that need ../shared say they were skipped).
 """
 import math
@@ -77,6 +78,7 @@ def rendered(tmp):
         depth_raw = cv2.imread(os.path.join(seq, d), cv2.IMREAD_ANYDEPTH)
         poses.append(slam.track(image, float(t), depth=depth_raw))
     check(all(p is not None for p in poses), "every rendered frame tracked")
+    check(slam.model() is None, "model(): None before any model was made (not live)")
     # The first frame is the origin: compare each pose with the ground truth relative to the first.
     T0 = pose_matrix(gt[0, 1:])
     worst_t, worst_r = 0.0, 0.0
@@ -116,6 +118,27 @@ def rendered(tmp):
     except cnnslam.Error as e:
         check("not empty" in str(e) and "saved" in str(e), f"a second save() into the same folder is refused: {e}")
     check("trajectory.txt" in slam.save(saved, overwrite=True), "save(overwrite=True) replaces it")
+    # model(): after finish() the final model, map.ply's points.
+    m = slam.model()
+    ply = open(os.path.join(saved, "map.ply"), "rb").read()
+    header = ply[:ply.index(b"end_header")].decode()
+    vertices = int(next(l for l in header.splitlines() if l.startswith("element vertex")).split()[2])
+    check(m is not None and m["final"] and m["positions"].shape == (vertices, 3) and m["colours"].dtype == np.uint8
+          and "labels" not in m, f"model(): the final model, map.ply's {vertices} points")
+    # With the live model: one while the run goes.
+    live = cnnslam.System(camera, config={"depth_source": "simulated", "global_model": {"live": True}},
+                          sequential=True, with_depth=True)
+    seen_live = None
+    for (t, f), (_, d) in zip(rgb, depth):
+        live.track(cv2.imread(os.path.join(seq, f), cv2.IMREAD_COLOR), float(t),
+                   depth=cv2.imread(os.path.join(seq, d), cv2.IMREAD_ANYDEPTH))
+        lm = live.model()
+        if lm is not None and not lm["final"]:
+            seen_live = (len(lm["keyframes"]), lm["positions"].shape[0])
+    live.finish()
+    check(seen_live is not None and seen_live[1] > 0, f"model() while a live run goes: {seen_live} (key-frames, points)")
+    check(live.model()["final"] and live.model()["positions"].shape == (vertices, 3),
+          "and after finish() the same final model as without the live one")
     # The example script on the same folder.
     example = os.path.join(os.path.dirname(__file__), "..", "..", "examples", "python_tum.py")
     written = os.path.join(tmp, "example.txt")
