@@ -177,8 +177,12 @@ TEST(ViewerState, TheRunsModelStandsForItsKeyframesAndGivesTheLegend) {
   m.labels = {1, 1, -1};
   m.class_names = {"background", "chair"};
   m.palette_bgr = {cv::Vec3b(0, 0, 0), cv::Vec3b(0, 255, 0)};
+  const long points_before = s.state()["points_version"].get<long>();
+  s.onFrame(frame(0, 1, I));
+  EXPECT_EQ(s.state()["points_version"].get<long>(), points_before) << "a frame does not change the points";
   s.onModel(m);
   nlohmann::json j = s.state();
+  EXPECT_GT(j["points_version"].get<long>(), points_before) << "a model does";
   ASSERT_FALSE(j["model"].is_null());
   EXPECT_EQ(j["model"]["points"], 3u);
   EXPECT_EQ(j["model"]["keyframes"], 1u);

@@ -144,8 +144,8 @@ async function poll() {
     frustums(s);
     legend(s.classes || []);
     const now = performance.now();
-    if (s.version !== pointsAt && !pointsBusy && now - lastPointsFetch > 1000) {
-      pointsAt = s.version;
+    if (s.points_version !== pointsAt && !pointsBusy && now - lastPointsFetch > 1000) {
+      pointsAt = s.points_version;
       lastPointsFetch = now;
       fetchPoints();
     }

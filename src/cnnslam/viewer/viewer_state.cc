@@ -75,6 +75,7 @@ void ViewerState::onKeyframe(const publish::KeyframeReport& r) {
       }
   }
   ++version_;
+  ++points_version_;
 }
 
 void ViewerState::onKeyframePoses(const publish::KeyframePosesReport& r) {
@@ -85,6 +86,7 @@ void ViewerState::onKeyframePoses(const publish::KeyframePosesReport& r) {
     k.scale = S.scale();
   }
   ++version_;
+  ++points_version_;
 }
 
 namespace {
@@ -136,6 +138,7 @@ void ViewerState::onModel(const publish::ModelReport& r) {
   classes_ = std::move(classes);
   model_ = {{"points", n}, {"keyframes", r.keyframe_ids.size()}, {"final", r.final}, {"optimisation", r.optimisation}};
   ++version_;
+  ++points_version_;
 }
 
 void ViewerState::setCurrentImage(const cv::Mat& bgr) {
@@ -199,6 +202,7 @@ nlohmann::json ViewerState::state() const {
   j["classes"] = classes_;
   j["model"] = model_;
   j["version"] = version_;
+  j["points_version"] = points_version_;
   return j;
 }
 

@@ -51,6 +51,7 @@ class ViewerState : public publish::OutputSink {
   // GET /api/state: {"status", "frames", "keyframes", "lost", "fps", "current": {index, tracked, failure},
   // "trajectory": [[x, y, z], ...], "keyframe_poses": [{"id", "T_w_c": 16 numbers row-major}],
   // "camera": {width, height, fx, fy, cx, cy}, "points": count, "version": changes so far,
+  // "points_version": changes of what /api/points gives,
   // "classes": [{"id", "name", "colour": [r, g, b] 0..1, "points"}] (the legend; empty without semantics),
   // "model": {"points", "keyframes", "final", "optimisation"} (null before the first model)}
   nlohmann::json state() const;
@@ -99,6 +100,7 @@ class ViewerState : public publish::OutputSink {
   bool last_tracked_ = false;
   std::string last_failure_, status_ = "waiting for frames", jpeg_;
   long version_ = 0;
+  long points_version_ = 0;  // changes only when /api/points would
   std::chrono::steady_clock::time_point first_frame_, last_frame_, last_image_;
   bool any_frame_ = false;
   double fixed_fps_ = -1;  // a finished run's (from run.json)
