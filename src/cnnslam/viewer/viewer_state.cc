@@ -15,6 +15,11 @@
 namespace cnnslam::viewer {
 namespace fs = std::filesystem;
 
+namespace {
+// An image's BGR colour as the page takes it: RGB in [0, 1].
+Eigen::Vector3f rgb(const cv::Vec3b& bgr) { return {bgr[2] / 255.0f, bgr[1] / 255.0f, bgr[0] / 255.0f}; }
+}  // namespace
+
 ViewerState::ViewerState(camera::PinholeCamera camera, ViewerSettings settings)
     : camera_(std::move(camera)), settings_(settings) {
   if (settings_.point_stride_px < 1) settings_.point_stride_px = 1;
@@ -70,8 +75,7 @@ void ViewerState::onKeyframe(const publish::KeyframeReport& r) {
         if (!(z > 0) || !std::isfinite(z)) continue;
         k.points_kf.emplace_back(static_cast<float>((x - cam.cx()) / cam.fx() * z),
                                  static_cast<float>((y - cam.cy()) / cam.fy() * z), z);
-        const cv::Vec3b c = r.image_bgr.at<cv::Vec3b>(y, x);
-        k.colours.emplace_back(c[2] / 255.0f, c[1] / 255.0f, c[0] / 255.0f);
+        k.colours.push_back(rgb(r.image_bgr.at<cv::Vec3b>(y, x)));
       }
   }
   ++version_;
@@ -88,10 +92,6 @@ void ViewerState::onKeyframePoses(const publish::KeyframePosesReport& r) {
   ++version_;
   ++points_version_;
 }
-
-namespace {
-Eigen::Vector3f rgb(const cv::Vec3b& bgr) { return {bgr[2] / 255.0f, bgr[1] / 255.0f, bgr[0] / 255.0f}; }
-}  // namespace
 
 nlohmann::json ViewerState::legend(const std::vector<int>& labels, const std::vector<Eigen::Vector3f>& class_colours,
                                    const std::vector<std::string>& names) {
