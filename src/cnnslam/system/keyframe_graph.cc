@@ -9,6 +9,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "cnnslam/loop/refine_matches.h"
 #include "cnnslam/util/error.h"
 
 namespace cnnslam::system {
@@ -16,6 +17,43 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 double seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Each observation refined to sub-pixel (loop/refine_matches.h) from its host's pixel, per (host, observer)
+// pair of images present; returns how many moved.
+int refineObservations(const std::vector<const cv::Mat*>& images, const std::vector<optimize::BundlePoint>& points,
+                       const std::vector<int>& host_feature,
+                       const std::vector<const loop::LoopDetector::Features*>& feats,
+                       std::vector<optimize::BundleObservation>& observations,
+                       const std::vector<int>& observation_feature, const camera::PinholeCamera& cam,
+                       const loop::MatchRefinement& settings) {
+  std::map<std::pair<int, int>, std::vector<std::size_t>> by_pair;  // (host, observer) -> observations
+  for (std::size_t i = 0; i < observations.size(); ++i) {
+    const int host = points[static_cast<std::size_t>(observations[i].point)].host;
+    if (images[static_cast<std::size_t>(host)] && images[static_cast<std::size_t>(observations[i].keyframe)])
+      by_pair[{host, observations[i].keyframe}].push_back(i);
+  }
+  std::vector<cv::Point2f> from, to;
+  int refined = 0;
+  for (const auto& [pair, obs] : by_pair) {
+    from.clear();
+    to.clear();
+    for (std::size_t i : obs) {
+      const int p = observations[i].point;
+      from.push_back(feats[static_cast<std::size_t>(points[static_cast<std::size_t>(p)].host)]
+                         ->pixels[static_cast<std::size_t>(host_feature[static_cast<std::size_t>(p)])]);
+      to.push_back(feats[static_cast<std::size_t>(observations[i].keyframe)]
+                       ->pixels[static_cast<std::size_t>(observation_feature[i])]);
+    }
+    const std::vector<bool> moved = loop::refineMatches(*images[static_cast<std::size_t>(pair.first)],
+                                                        *images[static_cast<std::size_t>(pair.second)], from, to, settings);
+    for (std::size_t j = 0; j < obs.size(); ++j) {
+      if (!moved[j]) continue;
+      observations[obs[j]].xn = Eigen::Vector2d((to[j].x - cam.cx()) / cam.fx(), (to[j].y - cam.cy()) / cam.fy());
+      ++refined;
+    }
+  }
+  return refined;
 }
 double angleDeg(const geometry::SO3& r) { return r.log().norm() * 180.0 / kPi; }
 
@@ -123,6 +161,7 @@ loop::LoopDetector::Features KeyframeGraph::buildNode(Node& node, const cv::Mat&
   // Features on the input-resolution image where there is one: at 320x240 the essential matrix's rotation
   // is about 1 degree worse on 7-Scenes (2.5 against 1.5 degrees mean error between successive key-frames).
   const cv::Mat& feature_image = gray8_detail.empty() ? node.gray8 : gray8_detail;
+  node.gray8_features = feature_image;
   if (!feature_camera_) feature_camera_ = camera_.scaled(feature_image.cols, feature_image.rows);
   if (feature_image.type() != CV_8UC1 || feature_image.cols != feature_camera_->width() ||
       feature_image.rows != feature_camera_->height())
@@ -214,8 +253,12 @@ const image::Pyramid& KeyframeGraph::pyramidOf(const Node& node) const {
 void KeyframeGraph::dropOldPyramids() {
   int kept = 0;
   for (auto it = nodes_.rbegin(); it != nodes_.rend(); ++it)
-    if (kept < kKeptPyramids) ++kept;
-    else it->second->pyramid.reset();
+    if (kept < kKeptPyramids) {
+      ++kept;
+    } else {
+      it->second->pyramid.reset();
+      it->second->gray8_features.release();
+    }
 }
 
 double KeyframeGraph::depthRatio(const Node& a, const Node& b, const geometry::SE3& T_b_a) const {
@@ -411,6 +454,18 @@ int KeyframeGraph::bundleEdges(const Node& k, const loop::LoopDetector::Features
       }
     }
   if (static_cast<int>(observations.size()) < settings_.bundle_min_inliers) return 0;
+  if (settings_.bundle_refine_matches) {
+    std::vector<const cv::Mat*> images(static_cast<std::size_t>(nk), nullptr);
+    for (int a = 0; a < nk; ++a) {
+      const int id = ids[static_cast<std::size_t>(a)];
+      const auto it = nodes_.find(id);
+      const cv::Mat* im = id == k.id ? &k.gray8_features : it != nodes_.end() ? &it->second->gray8_features : nullptr;
+      if (im && im->cols == cam.width() && im->rows == cam.height()) images[static_cast<std::size_t>(a)] = im;
+    }
+    const int refined = refineObservations(images, points, host_feature, feats, observations, observation_feature, cam,
+                                           settings_.bundle_refinement);
+    spdlog::debug("key-frame {}: {} of {} bundle observations refined to sub-pixel", k.id, refined, observations.size());
+  }
 
   std::vector<optimize::BundleKeyframe> keyframes(static_cast<std::size_t>(nk));
   for (int a = 0; a < nk; ++a) {

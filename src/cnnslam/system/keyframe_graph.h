@@ -27,6 +27,7 @@
 #include "cnnslam/geometry/sim3.h"
 #include "cnnslam/image/pyramid.h"
 #include "cnnslam/loop/loop_detector.h"
+#include "cnnslam/loop/refine_matches.h"
 #include "cnnslam/optimize/bundle_adjustment.h"
 #include "cnnslam/optimize/pose_graph.h"
 #include "cnnslam/publish/output_sink.h"
@@ -100,6 +101,10 @@ struct KeyframeGraphSettings {
   // a key-frame (a median over its points) wanders, 3% in five key-frames on the renders; on 7-Scenes ATE
   // Sim(3) over five key-frame spacings is 0.109 m with a log-scale sigma of 0.03, 0.085 m with 1.
   double bundle_sigma_translation = 0.01, bundle_sigma_rotation = 0.005, bundle_sigma_log_scale = 1.0;
+  // Each observation of a bundle point refined to sub-pixel from the host key-frame's image at the point
+  // (loop/refine_matches.h): on the renders the bundle's edges came from ORB corners half a pixel off.
+  bool bundle_refine_matches = true;
+  loop::MatchRefinement bundle_refinement;
   optimize::BundleSettings bundle;
   int queue_capacity = 8;              // key-frames waiting for the worker before the frame thread waits
   optimize::PoseGraphSettings graph;
@@ -173,6 +178,9 @@ class KeyframeGraph : public publish::OutputSink {
     double timestamp_s = 0;
     geometry::SE3 T_w_kf_odometry;
     cv::Mat depth_m, gray8;
+    // The image the features were found on (gray8 or the input resolution's), for refining bundle matches;
+    // dropped with the pyramid for all but the newest key-frames.
+    cv::Mat gray8_features;
     cv::Mat network_depth_m;  // the network's own, at the map's scale (empty without a network)
     // Built from gray8 when an alignment needs it (pyramidOf) and dropped again for all but the newest
     // key-frames: 21 bytes a pixel, the largest part of a node, and rebuilt exactly (about a millisecond).
