@@ -2,6 +2,8 @@
 // to edit and give to `cnnslam run --config`.
 #include <cstdio>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "cnnslam/system/system_config.h"
 #include "commands.h"
@@ -15,9 +17,12 @@ void registerConfig(CLI::App& root) {
   cmd->add_flag("--dump", *dump, "Print it (the only action; kept explicit for scripts)");
   cmd->add_option("--config", *file, "Start from this file's values (checked as run --config checks them)")
       ->check(CLI::ExistingFile);
-  cmd->callback([dump, file] {
+  auto assignments = std::make_shared<std::vector<std::string>>();
+  cmd->add_option("--set", *assignments, "KEY=VALUE over the file's values, as run --set (repeatable)");
+  cmd->callback([dump, file, assignments] {
     system::SystemConfig c;
     if (!file->empty()) system::loadConfigYaml(*file, c);
+    for (const std::string& a : *assignments) system::setConfigAssignment(c, a, "--set");
     std::fputs(system::configToYaml(c).c_str(), stdout);
   });
 }

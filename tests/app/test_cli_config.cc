@@ -50,12 +50,13 @@ TEST(CliConfig, TheDumpAndRunJsonRepeatARun) {
   // A file's value is used where no option says otherwise; an option overrides it.
   std::ofstream(dir / "small.yaml") << "depth_source: simulated\nsequential: true\nkeyframes:\n  max_rotation_deg: 3.0\n";
   ASSERT_EQ(runCli("run --no-progress --dataset " + seq + " --config " + (dir / "small.yaml").string() +
-                   " --kf-translation 0.05 --out " + (dir / "d").string())
+                   " --kf-translation 0.05 --set keyframes.min_overlap=0.6 --out " + (dir / "d").string())
                 .exit_code,
             0);
   const nlohmann::json d = nlohmann::json::parse(readText(dir / "d" / "run.json"));
   EXPECT_EQ(d["config"]["keyframes"]["max_rotation_deg"], 3.0);
   EXPECT_EQ(d["config"]["keyframes"]["max_relative_translation"], 0.05);
+  EXPECT_EQ(d["config"]["keyframes"]["min_overlap"], 0.6);  // --set: any key
   EXPECT_EQ(d["config"]["depth_source"], "simulated");
 }
 
@@ -72,6 +73,20 @@ TEST(CliConfig, AnUnknownKeyIsOneClearError) {
                         (dir / "typed.yaml").string());
   EXPECT_EQ(t.exit_code, 1) << t.output;
   EXPECT_NE(t.output.find("'processing.width' must be an integer, got 'wide'"), std::string::npos) << t.output;
+  // The command line's keys are checked as a file's, named by the option that gave them.
+  const std::string run = "run --dataset " + dir.path().string() + " --out " + (dir / "o").string();
+  const auto set = runCli(run + " --set graph.bundel=false");
+  EXPECT_EQ(set.exit_code, 1) << set.output;
+  EXPECT_NE(set.output.find("cnnslam: error: --set: unknown key 'graph.bundel'"), std::string::npos) << set.output;
+  const auto no_value = runCli(run + " --set graph.bundle");
+  EXPECT_EQ(no_value.exit_code, 1) << no_value.output;
+  EXPECT_NE(no_value.output.find("is not KEY=VALUE"), std::string::npos) << no_value.output;
+  const auto typed_option = runCli(run + " --kf-translation far");
+  EXPECT_EQ(typed_option.exit_code, 1) << typed_option.output;
+  EXPECT_NE(typed_option.output.find("--kf-translation: key 'keyframes.max_relative_translation' must be a number, "
+                                     "got 'far'"),
+            std::string::npos)
+      << typed_option.output;
 }
 
 }  // namespace

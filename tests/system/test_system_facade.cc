@@ -135,6 +135,13 @@ TEST(System, ConfigurationsItCannotRunAreErrorsNamingTheSetting) {
   c.levels = 9;
   EXPECT_NE(errorOf(c, true).find("levels"), std::string::npos);
   c = {};
+  c.depth_source = "simulated";
+  c.keyframes.min_overlap = 1.5;  // a file's or --set's value, checked here rather than by one front end
+  EXPECT_NE(errorOf(c, true).find("keyframes.min_overlap"), std::string::npos);
+  c.keyframes.min_overlap = 0.5;
+  c.keyframes.max_relative_translation = 0;
+  EXPECT_NE(errorOf(c, true).find("keyframes.max_relative_translation"), std::string::npos);
+  c = {};
   c.depth_source = "cnn";
   c.model = "/nonexistent/card.yaml";
   EXPECT_NE(errorOf(c, true).find("/nonexistent/card.yaml"), std::string::npos);

@@ -60,6 +60,10 @@ System::System(const camera::PinholeCamera& input_camera, SystemConfig config, S
                 std::to_string(c.levels) + " pyramid levels, got " + std::to_string(c.width) + "x" +
                 std::to_string(c.height));
   if (c.network_threads < 1) throw Error("network_threads must be at least 1");
+  if (!(c.keyframes.max_relative_translation > 0) || !(c.keyframes.max_rotation_deg > 0))
+    throw Error("keyframes.max_relative_translation and keyframes.max_rotation_deg must be positive");
+  if (!(c.keyframes.min_overlap >= 0 && c.keyframes.min_overlap <= 1))
+    throw Error(fmt::format("keyframes.min_overlap must be between 0 and 1, got {}", c.keyframes.min_overlap));
   if (c.depth_source != "auto" && c.depth_source != "cnn" && c.depth_source != "sensor" &&
       c.depth_source != "simulated")
     throw Error("depth_source must be auto, cnn, sensor or simulated, got '" + c.depth_source + "'");

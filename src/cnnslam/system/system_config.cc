@@ -244,6 +244,30 @@ void applyEntries(const std::vector<std::pair<std::string, Value>>& entries, Sys
   }
   config = updated;
 }
+// A value as the dump writes it: strings quoted, numbers in their shortest form that reads back exactly, a
+// float key's whole number with ".0" (so that the file says its type).
+std::string valueText(const Field& field) {
+  return std::visit(
+      [](auto* p) -> std::string {
+        using T = std::remove_pointer_t<decltype(p)>;
+        if constexpr (std::is_same_v<T, std::string>) {
+          YAML::Emitter e;
+          e << YAML::DoubleQuoted << *p;
+          return e.c_str();
+        } else if constexpr (std::is_same_v<T, bool>) {
+          return *p ? "true" : "false";
+        } else {
+          char buf[64];
+          const auto r = std::to_chars(buf, buf + sizeof buf, *p);
+          std::string v(buf, r.ptr);
+          // A whole number stays a float for a float key (10.0, not 10), so the file says its type.
+          if constexpr (std::is_same_v<T, double> || std::is_same_v<T, float>)
+            if (v.find_first_of(".eEn") == std::string::npos) v += ".0";
+          return v;
+        }
+      },
+      field);
+}
 }  // namespace
 
 std::string configToYaml(const SystemConfig& config) {
@@ -258,26 +282,7 @@ std::string configToYaml(const SystemConfig& config) {
     const std::string name = dot == std::string::npos ? key : key.substr(dot + 1);
     if (g != group && !g.empty()) out += g + ":\n";
     group = g;
-    std::string value = std::visit(
-        [](auto* p) -> std::string {
-          using T = std::remove_pointer_t<decltype(p)>;
-          if constexpr (std::is_same_v<T, std::string>) {
-            YAML::Emitter e;
-            e << YAML::DoubleQuoted << *p;
-            return e.c_str();
-          } else if constexpr (std::is_same_v<T, bool>) {
-            return *p ? "true" : "false";
-          } else {
-            char buf[64];
-            const auto r = std::to_chars(buf, buf + sizeof buf, *p);
-            std::string v(buf, r.ptr);
-            // A whole number stays a float for a float key (10.0, not 10), so the file says its type.
-            if constexpr (std::is_same_v<T, double> || std::is_same_v<T, float>)
-              if (v.find_first_of(".eEn") == std::string::npos) v += ".0";
-            return v;
-          }
-        },
-        field);
+    const std::string value = valueText(field);
     out += (g.empty() ? "" : "  ") + name + ": " + value + "\n";
   }
   return out;
@@ -328,6 +333,25 @@ void applyConfigJson(const nlohmann::json& j, SystemConfig& config, const std::s
   std::vector<std::pair<std::string, nlohmann::json>> entries;
   flattenJson(j, "", entries);
   applyEntries(entries, config, source, setFromJson);
+}
+
+void setConfigValue(SystemConfig& config, const std::string& key, const std::string& value, const std::string& source) {
+  applyEntries(std::vector<std::pair<std::string, YAML::Node>>{{key, YAML::Node(value)}}, config, source, setFromYaml);
+}
+
+void setConfigAssignment(SystemConfig& config, const std::string& assignment, const std::string& source) {
+  const std::size_t eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw Error(source + ": '" + assignment + "' is not KEY=VALUE (e.g. keyframes.min_overlap=0.6)");
+  setConfigValue(config, assignment.substr(0, eq), assignment.substr(eq + 1), source);
+}
+
+std::string configValueText(const SystemConfig& config, const std::string& key) {
+  SystemConfig c = config;
+  auto all = fields(c);
+  const Field* f = find(all, key);
+  if (!f) throw Error("unknown configuration key '" + key + "'");
+  return valueText(*f);
 }
 
 void loadConfigYaml(const fs::path& path, SystemConfig& config) {

@@ -21,5 +21,11 @@ void loadConfigYaml(const std::filesystem::path& path, SystemConfig& config);
 // The same from YAML text or from JSON (a dict from Python, a run.json's "config"); `source` names it in errors.
 void applyConfigYaml(const std::string& yaml_text, SystemConfig& config, const std::string& source);
 void applyConfigJson(const nlohmann::json& j, SystemConfig& config, const std::string& source);
+// One dotted key from text (a YAML scalar: "0.1", "false", "models/x.yaml"), checked as a file's would be;
+// and "KEY=VALUE" (the command line's --set). `source` names it in errors.
+void setConfigValue(SystemConfig& config, const std::string& key, const std::string& value, const std::string& source);
+void setConfigAssignment(SystemConfig& config, const std::string& assignment, const std::string& source);
+// A key's value as the dump writes it. Throws cnnslam::Error for an unknown key.
+std::string configValueText(const SystemConfig& config, const std::string& key);
 
 }  // namespace cnnslam::system
