@@ -48,11 +48,12 @@ const KeyOption kOffFlags[] = {
      "Key-frame depth as refined, without the correction by the bundle adjustment's points"},
 };
 
-// The key's default as the help shows it, and its type's name (from how the dump writes it).
+// The key's default as the help shows it (a text without the dump's quotes), and its type's name.
 std::pair<std::string, std::string> shownDefault(const char* key) {
   std::string v = system::configValueText(system::SystemConfig{}, key);
-  if (v.size() >= 2 && v.front() == '"') return {v.substr(1, v.size() - 2), "TEXT"};
-  return {v, v.find('.') != std::string::npos ? "FLOAT" : "INT"};
+  const std::string type = system::configValueType(key);
+  if (type == "TEXT" && v.size() >= 2 && v.front() == '"') v = v.substr(1, v.size() - 2);
+  return {v, type};
 }
 }  // namespace
 

@@ -66,6 +66,17 @@ TEST(SystemConfig, TheStagesOwnSettingsAreKeys) {
   EXPECT_EQ(system::configToJson(system::SystemConfig{})["tracker"]["min_usable_share"].dump(), "0.4");
 }
 
+// The command line's help names each key's type from the setting itself, not from how its default prints:
+// 1e-05 is a number without a point.
+TEST(SystemConfig, EachKeyHasTheTypeOfItsSetting) {
+  EXPECT_EQ(system::configValueType("tracker.convergence_eps"), "FLOAT");
+  EXPECT_EQ(system::configValueText(system::SystemConfig{}, "tracker.convergence_eps").find('.'), std::string::npos);
+  EXPECT_EQ(system::configValueType("processing.width"), "INT");
+  EXPECT_EQ(system::configValueType("model"), "TEXT");
+  EXPECT_EQ(system::configValueType("graph.loops"), "BOOL");
+  EXPECT_THROW(system::configValueType("graph.bundel"), Error);
+}
+
 TEST(SystemConfig, KeysNotGivenKeepTheirValues) {
   system::SystemConfig c;
   c.levels = 3;

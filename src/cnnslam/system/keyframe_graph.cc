@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <limits>
 
 #include <opencv2/imgproc.hpp>
@@ -25,7 +26,8 @@ int refineObservations(const std::vector<const cv::Mat*>& images, const std::vec
                        const std::vector<int>& host_feature,
                        const std::vector<const loop::LoopDetector::Features*>& feats,
                        std::vector<optimize::BundleObservation>& observations,
-                       const std::vector<int>& observation_feature, const camera::PinholeCamera& cam,
+                       const std::vector<int>& observation_feature,
+                       const std::function<Eigen::Vector2d(const cv::Point2f&)>& normalised,
                        const loop::MatchRefinement& settings) {
   std::map<std::pair<int, int>, std::vector<std::size_t>> by_pair;  // (host, observer) -> observations
   for (std::size_t i = 0; i < observations.size(); ++i) {
@@ -49,7 +51,7 @@ int refineObservations(const std::vector<const cv::Mat*>& images, const std::vec
                                                         *images[static_cast<std::size_t>(pair.second)], from, to, settings);
     for (std::size_t j = 0; j < obs.size(); ++j) {
       if (!moved[j]) continue;
-      observations[obs[j]].xn = Eigen::Vector2d((to[j].x - cam.cx()) / cam.fx(), (to[j].y - cam.cy()) / cam.fy());
+      observations[obs[j]].xn = normalised(to[j]);
       ++refined;
     }
   }
@@ -462,8 +464,8 @@ int KeyframeGraph::bundleEdges(const Node& k, const loop::LoopDetector::Features
       const cv::Mat* im = id == k.id ? &k.gray8_features : it != nodes_.end() ? &it->second->gray8_features : nullptr;
       if (im && im->cols == cam.width() && im->rows == cam.height()) images[static_cast<std::size_t>(a)] = im;
     }
-    const int refined = refineObservations(images, points, host_feature, feats, observations, observation_feature, cam,
-                                           settings_.bundle_refinement);
+    const int refined = refineObservations(images, points, host_feature, feats, observations, observation_feature,
+                                           normalised, settings_.bundle_refinement);
     spdlog::debug("key-frame {}: {} of {} bundle observations refined to sub-pixel", k.id, refined, observations.size());
   }
 

@@ -148,16 +148,27 @@ std::vector<std::pair<std::string, Field>> fields(SystemConfig& c) {
   };
 }
 
-std::string typeName(const Field& f) {
+enum class Kind { Text, Integer, Number, Boolean };
+Kind kindOf(const Field& f) {
   return std::visit(
-      [](auto* p) -> std::string {
+      [](auto* p) {
         using T = std::remove_pointer_t<decltype(p)>;
-        if constexpr (std::is_same_v<T, std::string>) return "a string";
-        else if constexpr (std::is_same_v<T, int>) return "an integer";
-        else if constexpr (std::is_same_v<T, double> || std::is_same_v<T, float>) return "a number";
-        else return "true or false";
+        if constexpr (std::is_same_v<T, std::string>) return Kind::Text;
+        else if constexpr (std::is_same_v<T, int>) return Kind::Integer;
+        else if constexpr (std::is_same_v<T, double> || std::is_same_v<T, float>) return Kind::Number;
+        else return Kind::Boolean;
       },
       f);
+}
+
+std::string typeName(const Field& f) {
+  switch (kindOf(f)) {
+    case Kind::Text: return "a string";
+    case Kind::Integer: return "an integer";
+    case Kind::Number: return "a number";
+    case Kind::Boolean: break;
+  }
+  return "true or false";
 }
 
 // Flattens a YAML map into dotted keys; a key that is neither a group nor a setting is reported by the caller.
@@ -352,6 +363,20 @@ std::string configValueText(const SystemConfig& config, const std::string& key) 
   const Field* f = find(all, key);
   if (!f) throw Error("unknown configuration key '" + key + "'");
   return valueText(*f);
+}
+
+std::string configValueType(const std::string& key) {
+  SystemConfig c;
+  auto all = fields(c);
+  const Field* f = find(all, key);
+  if (!f) throw Error("unknown configuration key '" + key + "'");
+  switch (kindOf(*f)) {
+    case Kind::Text: return "TEXT";
+    case Kind::Integer: return "INT";
+    case Kind::Number: return "FLOAT";
+    case Kind::Boolean: break;
+  }
+  return "BOOL";
 }
 
 void loadConfigYaml(const fs::path& path, SystemConfig& config) {

@@ -27,5 +27,7 @@ void setConfigValue(SystemConfig& config, const std::string& key, const std::str
 void setConfigAssignment(SystemConfig& config, const std::string& assignment, const std::string& source);
 // A key's value as the dump writes it. Throws cnnslam::Error for an unknown key.
 std::string configValueText(const SystemConfig& config, const std::string& key);
+// A key's type as a command line's help names it: TEXT, INT, FLOAT or BOOL. Throws for an unknown key.
+std::string configValueType(const std::string& key);
 
 }  // namespace cnnslam::system
