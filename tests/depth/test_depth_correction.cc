@@ -132,5 +132,30 @@ TEST(DepthCorrection, ADepthThePointsAlreadyMeetIsLeftAsItIs) {
   EXPECT_EQ(c->correction.logRatio(0.3f, 0.7f), 0.0) << "the network's depth as it is";
 }
 
+// Two depths the points meet equally well: the refined depth (nearly exact) and the network's (off by a smooth
+// factor that a fit removes). Which one's held-out median is smaller is then the luck of the noise, about
+// half the time the fitted network's; the refined depth is kept unless the points prefer the other beyond
+// chance (on a texture-poor render such a coin flip put a correction of the network's depth, 38% within 10%,
+// in place of a refined depth 87% within 10%).
+TEST(DepthCorrection, APreferenceWithinChanceKeepsTheRefinedDepth) {
+  int replaced = 0;
+  for (int seed = 1; seed <= 20; ++seed) {
+    std::mt19937 rng(static_cast<unsigned>(seed));
+    std::uniform_real_distribution<double> uni(0.0, 1.0);
+    std::normal_distribution<double> slight(0.0, 0.01), noise(0.0, 0.03);
+    std::vector<DepthSample> refined, network;
+    for (int i = 0; i < 300; ++i) {
+      const double u = uni(rng), v = uni(rng);
+      const double truth = trueDepth(u, v);
+      const Eigen::Vector2f uv(static_cast<float>(u), static_cast<float>(v));
+      const float measured = static_cast<float>(truth * std::exp(noise(rng)));
+      refined.push_back({uv, static_cast<float>(truth * std::exp(slight(rng))), measured});
+      network.push_back({uv, static_cast<float>(truth * errorFactor(u, v)), measured});
+    }
+    replaced += fitDepthCorrectionOnBest(refined, network).has_value();
+  }
+  EXPECT_LE(replaced, 2) << "of 20 draws, the refined depth replaced";
+}
+
 }  // namespace
 }  // namespace cnnslam::depth

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 
 #include <Eigen/Cholesky>
 
@@ -130,16 +131,59 @@ std::optional<DepthCorrection> fitDepthCorrection(const std::vector<DepthSample>
 }
 
 namespace {
-// How well a correction fitted to some of the points predicts the others: two-fold (alternate samples), the
-// mean of each half's median residual under the other half's fit; infinity when a half cannot be fitted.
-// A fit judged on its own points always looks better than none; held-out points are the fair test.
-double heldOutResidual(const std::vector<DepthSample>& samples, const DepthCorrectionSettings& settings) {
+// A candidate judged by points it was not fitted to: its median residual (for a fit, two-fold over alternate
+// samples: the mean of each half's median under the other half's fit; infinity when a half cannot be fitted),
+// and each sample's residual (NaN where unusable). A fit judged on its own points always looks better than
+// none; held-out points are the fair test.
+struct Judged {
+  double median = std::numeric_limits<double>::infinity();
+  std::vector<double> residual;
+};
+
+Judged asItIs(const std::vector<DepthSample>& samples, const DepthCorrection& none) {
+  Judged j;
+  if (samples.empty()) return j;
+  j.median = none.medianAbsLogResidual(samples);
+  for (const DepthSample& s : samples)
+    j.residual.push_back(usable(s) ? std::abs(std::log(static_cast<double>(s.depth) / s.base_depth))
+                                   : std::numeric_limits<double>::quiet_NaN());
+  return j;
+}
+
+Judged heldOut(const std::vector<DepthSample>& samples, const DepthCorrectionSettings& settings) {
+  Judged j;
   std::vector<DepthSample> half[2];
   for (std::size_t i = 0; i < samples.size(); ++i) half[i % 2].push_back(samples[i]);
   const std::optional<DepthCorrection> a = fitDepthCorrection(half[0], settings);
   const std::optional<DepthCorrection> b = fitDepthCorrection(half[1], settings);
-  if (!a || !b) return std::numeric_limits<double>::infinity();
-  return 0.5 * (a->medianAbsLogResidual(half[1]) + b->medianAbsLogResidual(half[0]));
+  if (!a || !b) return j;
+  j.median = 0.5 * (a->medianAbsLogResidual(half[1]) + b->medianAbsLogResidual(half[0]));
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const DepthSample& s = samples[i];
+    const DepthCorrection& other = i % 2 == 0 ? *b : *a;
+    j.residual.push_back(usable(s) ? std::abs(std::log(static_cast<double>(s.depth) / s.base_depth) -
+                                              other.logRatio(s.uv.x(), s.uv.y()))
+                                   : std::numeric_limits<double>::quiet_NaN());
+  }
+  return j;
+}
+
+// Whether `c` meets the points better than `base` beyond chance: of the points both judge (paired by their
+// place in the image), more are met closer by c than a fair coin would give in 2 standard deviations (a sign
+// test, one-sided, about 2%). A smaller median alone can be the luck of which points the bundle kept.
+bool significantlyBetter(const std::vector<DepthSample>& c_samples, const Judged& c,
+                         const std::vector<DepthSample>& base_samples, const Judged& base) {
+  std::map<std::pair<float, float>, double> base_at;
+  for (std::size_t i = 0; i < base_samples.size(); ++i)
+    if (std::isfinite(base.residual[i])) base_at[{base_samples[i].uv.x(), base_samples[i].uv.y()}] = base.residual[i];
+  int better = 0, differ = 0;
+  for (std::size_t i = 0; i < c_samples.size(); ++i) {
+    const auto it = base_at.find({c_samples[i].uv.x(), c_samples[i].uv.y()});
+    if (it == base_at.end() || !std::isfinite(c.residual[i]) || c.residual[i] == it->second) continue;
+    ++differ;
+    better += c.residual[i] < it->second;
+  }
+  return differ > 0 && better > 0.5 * differ + std::sqrt(static_cast<double>(differ));
 }
 }  // namespace
 
@@ -153,18 +197,31 @@ std::optional<ChosenCorrection> fitDepthCorrectionOnBest(const std::vector<Depth
   struct Candidate {
     CorrectionBase base;
     bool fitted;
-    double residual;
+    Judged judged;
   };
-  const Candidate candidates[] = {
-      {CorrectionBase::Refined, false, on_refined.empty() ? inf : none.medianAbsLogResidual(on_refined)},
-      {CorrectionBase::Network, false, on_network.empty() ? inf : none.medianAbsLogResidual(on_network)},
-      {CorrectionBase::Refined, true, heldOutResidual(on_refined, settings)},
-      {CorrectionBase::Network, true, heldOutResidual(on_network, settings)}};
-  const Candidate* best = &candidates[0];
-  for (const Candidate& c : candidates)
-    if (c.residual < best->residual) best = &c;
-  if (!(best->residual < inf)) return std::nullopt;
-  const double r_refined = candidates[2].residual, r_network = candidates[3].residual;
+  const Candidate candidates[] = {{CorrectionBase::Refined, false, asItIs(on_refined, none)},
+                                  {CorrectionBase::Network, false, asItIs(on_network, none)},
+                                  {CorrectionBase::Refined, true, heldOut(on_refined, settings)},
+                                  {CorrectionBase::Network, true, heldOut(on_network, settings)}};
+  // The refined depth as it is is what a key-frame has without a correction: another candidate replaces it
+  // only when the points prefer it beyond chance. Of those, the one that meets them best (smallest median).
+  const Candidate& kept = candidates[0];
+  std::vector<const Candidate*> order;
+  for (const Candidate& c : candidates) order.push_back(&c);
+  std::stable_sort(order.begin(), order.end(),
+                   [](const Candidate* a, const Candidate* b) { return a->judged.median < b->judged.median; });
+  const Candidate* best = nullptr;
+  for (const Candidate* c : order) {
+    if (!(c->judged.median < inf)) break;
+    if (c == &kept || !(kept.judged.median < inf) ||
+        significantlyBetter(c->base == CorrectionBase::Refined ? on_refined : on_network, c->judged, on_refined,
+                            kept.judged)) {
+      best = c;
+      break;
+    }
+  }
+  if (!best) return std::nullopt;
+  const double r_refined = candidates[2].judged.median, r_network = candidates[3].judged.median;
   if (!best->fitted) {
     // The refined depth as it is: nothing to apply. The network's as it is: the identity on it.
     if (best->base == CorrectionBase::Refined) return std::nullopt;

@@ -69,8 +69,10 @@ struct ChosenCorrection {
 // no network depth, as with a depth sensor). Of four candidates, either depth corrected by a fit or as it
 // is, the one that meets points it was not fitted to best (two-fold held-out median residual), so that a
 // correction is applied only where it predicts the points better than none: a key-frame's depth is never
-// made worse than the better of its two by a fit to noise. None: the refined depth as it is (or too few
-// samples for any fit); the network's as it is: the identity on the network's depth.
+// made worse than the better of its two by a fit to noise. The refined depth as it is (what the key-frame
+// has without a correction) is replaced only by a candidate the points prefer beyond chance (a sign test over
+// the points both judge), the best such: a smaller median alone can be the luck of the points. None: the
+// refined depth as it is (or too few samples for any fit); the network's as it is: the identity on it.
 std::optional<ChosenCorrection> fitDepthCorrectionOnBest(const std::vector<DepthSample>& on_refined,
                                                          const std::vector<DepthSample>& on_network,
                                                          const DepthCorrectionSettings& settings = {});
