@@ -59,17 +59,27 @@ namespace {
 bool usable(const DepthSample& s) {
   return s.base_depth > 0 && s.depth > 0 && std::isfinite(s.base_depth) && std::isfinite(s.depth);
 }
+
+// |log(depth / (corrected base_depth))| at one sample; NaN where it is not usable.
+double absLogResidual(const DepthCorrection& c, const DepthSample& s) {
+  if (!usable(s)) return std::numeric_limits<double>::quiet_NaN();
+  return std::abs(std::log(static_cast<double>(s.depth) / s.base_depth) - c.logRatio(s.uv.x(), s.uv.y()));
+}
+
+// The median of the finite values (the upper one of an even count); infinity if there are none.
+double medianOfFinite(std::vector<double> r) {
+  r.erase(std::remove_if(r.begin(), r.end(), [](double x) { return !std::isfinite(x); }), r.end());
+  if (r.empty()) return std::numeric_limits<double>::infinity();
+  std::nth_element(r.begin(), r.begin() + static_cast<long>(r.size() / 2), r.end());
+  return r[r.size() / 2];
+}
 }  // namespace
 
 double DepthCorrection::medianAbsLogResidual(const std::vector<DepthSample>& samples) const {
   std::vector<double> r;
   r.reserve(samples.size());
-  for (const DepthSample& s : samples)
-    if (usable(s))
-      r.push_back(std::abs(std::log(static_cast<double>(s.depth) / s.base_depth) - logRatio(s.uv.x(), s.uv.y())));
-  if (r.empty()) return std::numeric_limits<double>::infinity();
-  std::nth_element(r.begin(), r.begin() + static_cast<long>(r.size() / 2), r.end());
-  return r[r.size() / 2];
+  for (const DepthSample& s : samples) r.push_back(absLogResidual(*this, s));
+  return medianOfFinite(std::move(r));
 }
 
 std::optional<DepthCorrection> fitDepthCorrection(const std::vector<DepthSample>& samples,
@@ -143,10 +153,8 @@ struct Judged {
 Judged asItIs(const std::vector<DepthSample>& samples, const DepthCorrection& none) {
   Judged j;
   if (samples.empty()) return j;
-  j.median = none.medianAbsLogResidual(samples);
-  for (const DepthSample& s : samples)
-    j.residual.push_back(usable(s) ? std::abs(std::log(static_cast<double>(s.depth) / s.base_depth))
-                                   : std::numeric_limits<double>::quiet_NaN());
+  for (const DepthSample& s : samples) j.residual.push_back(absLogResidual(none, s));
+  j.median = medianOfFinite(j.residual);
   return j;
 }
 
@@ -157,14 +165,13 @@ Judged heldOut(const std::vector<DepthSample>& samples, const DepthCorrectionSet
   const std::optional<DepthCorrection> a = fitDepthCorrection(half[0], settings);
   const std::optional<DepthCorrection> b = fitDepthCorrection(half[1], settings);
   if (!a || !b) return j;
-  j.median = 0.5 * (a->medianAbsLogResidual(half[1]) + b->medianAbsLogResidual(half[0]));
+  // Each sample under the other half's fit; per half, the median of those.
+  std::vector<double> by_half[2];
   for (std::size_t i = 0; i < samples.size(); ++i) {
-    const DepthSample& s = samples[i];
-    const DepthCorrection& other = i % 2 == 0 ? *b : *a;
-    j.residual.push_back(usable(s) ? std::abs(std::log(static_cast<double>(s.depth) / s.base_depth) -
-                                              other.logRatio(s.uv.x(), s.uv.y()))
-                                   : std::numeric_limits<double>::quiet_NaN());
+    j.residual.push_back(absLogResidual(i % 2 == 0 ? *b : *a, samples[i]));
+    by_half[i % 2].push_back(j.residual.back());
   }
+  j.median = 0.5 * (medianOfFinite(std::move(by_half[1])) + medianOfFinite(std::move(by_half[0])));
   return j;
 }
 
