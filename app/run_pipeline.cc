@@ -127,8 +127,8 @@ RunOutcome runPipeline(const RunArgs& args) {
     }
   } catch (const std::exception& e) {
     // Keep what was gathered: the files below are still written, and run.json says how the run ended.
+    // Said once on stdout ("cnnslam run: error: ...") and once as the last line on stderr.
     ended = std::string("error: ") + e.what();
-    spdlog::error("{}", e.what());
     failed = true;
   }
   const std::string finish_error = slam.finish(failed);

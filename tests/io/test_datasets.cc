@@ -204,6 +204,33 @@ TEST(SevenScenes, AnExcerptStartingAtAnyFrameIsRead) {
   EXPECT_NEAR(f.depth_m.at<float>(10, 10), 1.5f, 1e-6);
 }
 
+// The layout from another camera (or resized frames): camera-intrinsics.txt holds no image size, so the
+// frames give it; without any calibration the nominal 640x480 intrinsics are scaled to them.
+TEST(SevenScenes, TheFramesGiveTheImageSize) {
+  test::TempDir dir;
+  const auto write_frames = [](const fs::path& root) {
+    fs::create_directories(root);
+    for (int i = 0; i < 2; ++i) {
+      char stem[32];
+      std::snprintf(stem, sizeof stem, "frame-%06d", i);
+      cv::imwrite((root / (std::string(stem) + ".color.png")).string(), cv::Mat(240, 320, CV_8UC3, cv::Scalar(9)));
+    }
+  };
+  write_frames(dir / "with_intrinsics");
+  writeText(dir / "with_intrinsics" / "camera-intrinsics.txt", "300 0 160\n0 301 120\n0 0 1\n");
+  auto ds = io::openDataset(dir / "with_intrinsics");
+  EXPECT_EQ(ds->camera().width(), 320);
+  EXPECT_EQ(ds->camera().height(), 240);
+  EXPECT_DOUBLE_EQ(ds->camera().fy(), 301.0);
+  EXPECT_EQ(ds->frame(1).image_bgr.cols, 320);
+
+  write_frames(dir / "without");
+  ds = io::openDataset(dir / "without");
+  EXPECT_EQ(ds->camera().width(), 320);
+  EXPECT_DOUBLE_EQ(ds->camera().fx(), 292.5);
+  EXPECT_DOUBLE_EQ(ds->camera().cx(), 159.75);
+}
+
 TEST(SevenScenes, LoadsAllSixHundredFramesOfTheSharedSequence) {
   CNNSLAM_REQUIRE_SHARED(root, "data/7scenes-redkitchen-a");
   auto ds = io::openDataset(root);

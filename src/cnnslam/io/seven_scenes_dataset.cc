@@ -11,6 +11,8 @@
 #include "cnnslam/io/list_dataset.h"
 #include "cnnslam/util/error.h"
 
+#include <spdlog/spdlog.h>
+
 namespace cnnslam::io {
 namespace fs = std::filesystem;
 
@@ -68,7 +70,21 @@ std::unique_ptr<Dataset> openSevenScenes(const fs::path& root, const DatasetOpti
   camera::PinholeCamera cam(640, 480, 585.0, 585.0, 320.0, 240.0);
   if (options.camera_yaml) cam = camera::loadCameraYaml(*options.camera_yaml, first_frame_size);
   else if (fs::exists(root / "camera.yaml")) cam = camera::loadCameraYaml(root / "camera.yaml", first_frame_size);
-  else if (fs::exists(root / "camera-intrinsics.txt")) cam = readIntrinsicsTxt(root / "camera-intrinsics.txt", 640, 480);
+  else if (const auto size = first_frame_size()) {
+    // camera-intrinsics.txt holds no image size: the frames' own (a folder in this layout from another camera,
+    // or resized frames, is not 640x480).
+    if (fs::exists(root / "camera-intrinsics.txt"))
+      cam = readIntrinsicsTxt(root / "camera-intrinsics.txt", size->width, size->height);
+    else if (size->width != 640 || size->height != 480) {
+      // The nominal values are the 640x480 Kinect's: scaled to the frames' size, which is a guess.
+      const double sx = size->width / 640.0, sy = size->height / 480.0;
+      cam = camera::PinholeCamera(size->width, size->height, 585.0 * sx, 585.0 * sy, (320.0 + 0.5) * sx - 0.5,
+                                  (240.0 + 0.5) * sy - 0.5);
+      spdlog::warn("{}: no camera-intrinsics.txt or camera.yaml and {}x{} frames: 7-Scenes' 640x480 intrinsics scaled "
+                   "to them (fx {:.1f}); give --calib for this camera's own",
+                   root.string(), size->width, size->height, cam.fx());
+    }
+  }
 
   std::vector<FrameEntry> entries;
   for (const auto& [number, color] : colors) {
