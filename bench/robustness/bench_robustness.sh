@@ -6,7 +6,8 @@
 #   RUN_FLAGS="--config my.yaml" bash ...                          (more `run` options for every row)
 # Variants of the 7-Scenes frames in ../shared (bench/robustness/make_variant, renumbered from 0): strides 1-3;
 # 200-frame excerpts from offsets 0-400; the first frame duplicated; 10% of frames dropped (seed 1); reversed;
-# gain x1.5 from mid-sequence. With PyDNet. Then rendered sequences (320x240, 200 frames, simulated network):
+# gain x1.5 from mid-sequence; and, summarised apart as "harder", stride 4 and the lens covered for 1 s (30
+# frames from frame 200). With PyDNet. Then rendered sequences (320x240, 200 frames, simulated network):
 # 5 hand-held seeds, fast motion (3x the speed), pure rotation, texture-poor (20% of surfaces textured).
 # Each in the default mode (network in the background) and --sequential. Per row: frames tracked, lost,
 # relocalised, re-initialised; ATE Sim(3) of the final and the odometry trajectory; final and network key-frame
@@ -25,7 +26,7 @@ for f in "$cli" "$maker"; do [ -x "$f" ] || { echo "bench_robustness: $f not fou
 table="$work/table.tsv"
 : > "$table"
 
-row() {  # mode, label, kind (real|rendered), run folder: one TSV line
+row() {  # mode, label, kind (real|harder|rendered), run folder: one TSV line
   python3 - "$@" >> "$table" <<'PY'
 import json, math, sys
 mode, label, kind, out = sys.argv[1:5]
@@ -79,13 +80,23 @@ real=(
   "reversed|--reverse"
   "gain x1.5 from mid|--gain-from-mid 1.5"
 )
+# Harder than the issue's variants, summarised on their own so that the issue's means stay comparable:
+# stride 4 (a camera four times as fast) and the lens covered for a second; both lose frames and make the
+# system re-initialise, which none of the variants above does.
+harder=(
+  "stride 4|--stride 4"
+  "covered 1 s from frame 200|--cover 200 30"
+)
 if [ -d "$seq" ] && [ -f "$shared/models/pydnet-matterport/pydnet_matterport_640x448.onnx" ]; then
-  for spec in "${real[@]}"; do
-    label=${spec%%|*}; args=${spec#*|}
-    wanted "$label" || continue
-    rm -rf "$work/var"
-    "$maker" "$seq" "$work/var" $args > /dev/null
-    for mode in $modes; do run_one "$mode" "$label" real "$work/var" cnn "${REAL_FLAGS:-}"; done
+  for kind in real harder; do
+    if [ "$kind" = real ]; then specs=("${real[@]}"); else specs=("${harder[@]}"); fi
+    for spec in "${specs[@]}"; do
+      label=${spec%%|*}; args=${spec#*|}
+      wanted "$label" || continue
+      rm -rf "$work/var"
+      "$maker" "$seq" "$work/var" $args > /dev/null
+      for mode in $modes; do run_one "$mode" "$label" "$kind" "$work/var" cnn "${REAL_FLAGS:-}"; done
+    done
   done
 else
   echo "== 7-Scenes / PyDNet not found under $shared: real variants skipped" >&2
@@ -122,7 +133,7 @@ hdr = f"{'mode':<10} {'variant':<30} " + " ".join(f"{c:>11}" for c in cols) + " 
 print(hdr)
 print("-" * len(hdr))
 for mode in dict.fromkeys(r[0] for r in rows):
-    for kind in ("real", "rendered"):
+    for kind in ("real", "harder", "rendered"):
         sel = [r for r in rows if r[0] == mode and r[1] == kind]
         if not sel: continue
         for r in sel:

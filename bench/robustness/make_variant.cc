@@ -1,9 +1,10 @@
 // make_variant: derives a variant of a 7-Scenes folder (frame-NNNNNN.{color.jpg|png,depth.png,pose.txt}),
 // renumbered from 0 so that any reader takes it as a sequence of its own, for the robustness benchmark:
 //   make_variant SRC OUT [--offset N] [--count N] [--stride N] [--duplicate-first] [--drop SHARE --seed S]
-//                        [--reverse] [--gain-from-mid G]
+//                        [--reverse] [--gain-from-mid G] [--cover FROM COUNT]
 // Frames are symbolic links to the source's files, except those whose intensities change (--gain-from-mid:
-// every frame from the middle on multiplied by G, saturating, written as PNG so no second JPEG loss).
+// every frame from the middle on multiplied by G, saturating, written as PNG so no second JPEG loss; --cover:
+// the variant's frames FROM..FROM+COUNT-1 as a covered lens gives them, dark grey with sensor noise).
 // Order of operations: offset and count pick the source frames, then stride, drop, duplicate, reverse.
 #include <algorithm>
 #include <cstdio>
@@ -14,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 namespace fs = std::filesystem;
@@ -45,6 +47,7 @@ int main(int argc, char** argv) {
   unsigned seed = 1;
   double drop = 0, gain = 1;
   bool duplicate_first = false, reverse = false;
+  int cover_from = -1, cover_count = 0;
   for (int i = 3; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string {
@@ -59,9 +62,14 @@ int main(int argc, char** argv) {
     else if (a == "--gain-from-mid") gain = std::stod(value());
     else if (a == "--duplicate-first") duplicate_first = true;
     else if (a == "--reverse") reverse = true;
+    else if (a == "--cover") {
+      cover_from = std::stoi(value());
+      cover_count = std::stoi(value());
+    }
     else fail("unknown option " + a);
   }
-  if (stride < 1 || offset < 0 || !(drop >= 0 && drop < 1) || !(gain > 0)) fail("option out of range");
+  if (stride < 1 || offset < 0 || !(drop >= 0 && drop < 1) || !(gain > 0) || cover_count < 0)
+    fail("option out of range");
 
   const std::regex color_re(R"(frame-(\d{6})\.color\.(png|jpg))");
   std::vector<std::pair<int, fs::path>> colors;
@@ -97,7 +105,16 @@ int main(int argc, char** argv) {
   for (size_t n = 0; n < picked.size(); ++n) {
     const auto& [number, color] = colors[static_cast<size_t>(picked[n])];
     const std::string s_src = stem(number), s_out = stem(static_cast<int>(n));
-    if (gain != 1 && n >= mid) {
+    const bool covered = cover_from >= 0 && static_cast<int>(n) >= cover_from &&
+                         static_cast<int>(n) < cover_from + cover_count;
+    if (covered) {
+      cv::Mat img = cv::imread(color.string(), cv::IMREAD_COLOR);  // for its size
+      if (img.empty()) fail(color.string() + ": cannot read the image");
+      cv::Mat noise(img.size(), CV_8UC3);
+      cv::theRNG().state = 1234 + n;  // the same variant every time
+      cv::randn(noise, cv::Scalar::all(6), cv::Scalar::all(1.0));
+      if (!cv::imwrite((out / (s_out + ".color.png")).string(), noise)) fail(out.string() + ": cannot write");
+    } else if (gain != 1 && n >= mid) {
       cv::Mat img = cv::imread(color.string(), cv::IMREAD_COLOR);
       if (img.empty()) fail(color.string() + ": cannot read the image");
       img.convertTo(img, -1, gain, 0);  // saturates at 255

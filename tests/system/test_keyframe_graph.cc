@@ -2,7 +2,8 @@
 // drifts half a degree per key-frame is pulled back by the loop edge, further with the loop's key-frame in
 // the new one's bundle; feature rotations and the bundle adjustment remove most of a drift without one;
 // without view, loop or bundle edges the odometry stands; frames are re-placed with their key-frame; a
-// key-frame reported again is not added twice; a bad report is a clear error at finish().
+// key-frame reported again is not added twice; a bad report is a clear error at finish(); loops correct a
+// re-initialised key-frame's guessed rotation however far off it is.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -108,6 +109,46 @@ TEST(KeyframeGraph, LoopClosureRemovesDrift) {
   ASSERT_EQ(trajectory.size(), 30u);
   EXPECT_LT((trajectory.back().T_w_c.translation() - last.translation()).norm(), 1e-9);
   EXPECT_LT(angleDeg(trajectory.back().T_w_c.so3() * last.so3().inverse()), 1e-6);
+}
+
+// A re-initialisation places its key-frame at a guess, here 40 degrees off, and the key-frames after it
+// follow it. Their loops to the circle's start are 40 degrees from what the graph has, beyond the check
+// that refuses loops far from the graph's rotation: between two pieces of the map that nothing measured
+// the rotation between, that check must not apply, or nothing could ever correct the guess.
+TEST(KeyframeGraph, LoopsCorrectAReinitialisedKeyframesGuessedRotation) {
+  const test::Orbit& o = orbit();
+  constexpr int kReinit = 24;
+  const geometry::SE3 guess_error(geometry::SO3::exp(Eigen::Vector3d(0, 40.0 * kPi / 180.0, 0)), Eigen::Vector3d::Zero());
+  std::vector<geometry::SE3> poses;
+  for (std::size_t i = 0; i < o.views.size(); ++i)
+    poses.push_back(i < kReinit ? o.views[i].T_w_c : o.views[i].T_w_c * guess_error);
+  // The pieces after the guess as tracking gives them: exact relative motion from the guessed pose.
+  for (std::size_t i = kReinit + 1; i < o.views.size(); ++i)
+    poses[i] = poses[i - 1] * (o.views[i - 1].T_w_c.inverse() * o.views[i].T_w_c);
+
+  system::KeyframeGraphSettings settings;
+  // The loops alone: the bundle's window would bridge a guess made one key-frame after the last tracked
+  // one (after a real loss the camera has moved on, and the window's key-frames share few features with it).
+  settings.view_candidates = 0;
+  settings.bundle_window = 0;
+  settings.loop_sigma_rotation = 0.01;
+  settings.loop_sigma_translation = 0.02;
+  ASSERT_LT(settings.loop_max_rotation_from_graph_deg, 40.0);
+  system::KeyframeGraph graph(o.camera, 4, tracking::TrackerSettings{}, tracking::SelectionSettings{}, settings);
+  for (int i = 0; i < static_cast<int>(poses.size()); ++i)
+    for (const bool final : {false, true}) {
+      publish::KeyframeReport r = report(o, poses, i, final);
+      if (i == kReinit) r.parent_link = publish::ParentLink::Reinitialised;
+      graph.onKeyframe(r);
+    }
+  graph.finish();
+  const system::KeyframeGraphStats stats = graph.stats();
+  EXPECT_GE(stats.loop_edges, 1);
+  const std::map<int, geometry::Sim3> S_w = graph.keyframePoses();
+  // The guessed piece is turned back to the first one's frame: every key-frame within a few degrees.
+  for (int i = kReinit; i < static_cast<int>(poses.size()); ++i)
+    EXPECT_LT(angleDeg(S_w.at(i).so3() * o.views[static_cast<std::size_t>(i)].T_w_c.so3().inverse()), 4.0)
+        << "key-frame " << i << " (the guess was 40 degrees off)";
 }
 
 TEST(KeyframeGraph, ALoopKeyframeJoinsTheNewKeyframesBundle) {

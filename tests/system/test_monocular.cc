@@ -46,6 +46,7 @@ double unalignedAte(const std::vector<data::Frame>& seq, const data::Trajectory&
 struct Stages : publish::Recorder {
   struct Maps {
     int frame_index = 0;
+    geometry::SE3 T_w_kf;
     cv::Mat network, made, final;
   };
   std::map<int, Maps> maps;
@@ -58,6 +59,7 @@ struct Stages : publish::Recorder {
     } else {
       m.made = r.depth_m;
       m.network = r.network_depth_m;
+      m.T_w_kf = r.T_w_kf;
     }
   }
 };
@@ -166,9 +168,9 @@ namespace {
 // The simulated network made slow (as a real one is), so the odometry runs it in the background.
 class SlowSource : public system::KeyframeDepthSource {
  public:
-  explicit SlowSource(system::CnnDepthSource& inner) : inner_(inner) {}
+  explicit SlowSource(system::CnnDepthSource& inner, int sleep_ms = 30) : inner_(inner), sleep_ms_(sleep_ms) {}
   Prediction predict(const data::Frame& raw, const camera::Undistorter& u) override {
-    std::this_thread::sleep_for(std::chrono::milliseconds(30));
+    std::this_thread::sleep_for(std::chrono::milliseconds(sleep_ms_));
     ++predictions;
     return inner_.predict(raw, u);
   }
@@ -182,6 +184,7 @@ class SlowSource : public system::KeyframeDepthSource {
 
  private:
   system::CnnDepthSource& inner_;
+  int sleep_ms_;
 };
 }  // namespace
 
@@ -211,6 +214,50 @@ TEST(Monocular, KeyframeDepthInTheBackground) {
       << "every prediction started becomes a key-frame (or a counted failure)";
   for (const auto& [id, m] : stages.maps) EXPECT_FALSE(m.final.empty()) << "key-frame " << id << " never finished";
   EXPECT_LT(unalignedAte(seq, stages.trajectory), 0.05);
+}
+
+// A camera fast for the network: a key-frame pending in the background is waited for once the camera is
+// half a key-frame spacing past it (keyframes.max_pending_spacing), however many frames that is, so that it
+// becomes active near where it was made and the old key-frame is not tracked against from two spacings away.
+TEST(Monocular, APendingKeyframeBecomesActiveWithinHalfASpacingOfWhereItWasMade) {
+  synth::SynthOptions o = rendered(synth::MotionKind::Handheld, 3, 60, 1);
+  o.motion_options.speed_mps = 0.75;  // 3x the hand-held speed
+  const auto seq = synth::renderFrames(o);
+  cnn::SimulatedDepthNetwork network(cnn::SimulatedDepthSettings::realistic());
+  system::CnnDepthSource inner(network);
+  SlowSource slow(inner, 150);  // a network far slower than a frame
+  system::OdometrySettings settings;
+  settings.async_keyframes = true;
+  settings.max_pending_frames = 1000;  // the spacing alone (without it, none becomes active before the end)
+  Stages stages;
+  {
+    system::Odometry odo(synth::synthCamera(o), settings, slow, stages);
+    odo.setInitialPose(*seq[0].T_w_c_gt);
+    for (const auto& f : seq) odo.process(f);
+    odo.finish();
+  }
+  const tracking::KeyframePolicy& policy = settings.keyframes;
+  const auto share = [&](const geometry::SE3& T, double depth) {  // of the key-frame spacing
+    return std::max(T.translation().norm() / depth / policy.max_relative_translation,
+                    T.so3().log().norm() * 180.0 / 3.14159265358979323846 / policy.max_rotation_deg);
+  };
+  int checked = 0;
+  for (const auto& [id, made] : stages.maps) {
+    if (made.frame_index == 0) continue;  // the first: active at once
+    const double mean_depth = cv::mean(made.made, made.made > 0)[0];
+    for (std::size_t i = static_cast<std::size_t>(made.frame_index) + 1; i < stages.frames.size(); ++i) {
+      const publish::FrameReport& f = stages.frames[i];
+      if (f.keyframe_id != id || !f.tracked) continue;
+      // Slack: one frame's motion (the test is on the velocity's prediction, before the frame is tracked)
+      // and the depth the spacing is measured in (the odometry's, the active key-frame's selected points).
+      const double step = share(stages.frames[i - 1].T_w_c.inverse() * f.T_w_c, mean_depth);
+      EXPECT_LE(share(made.T_w_kf.inverse() * f.T_w_c, mean_depth), 0.6 + step)
+          << "key-frame " << id << " became active at frame " << i << ", made at frame " << made.frame_index;
+      ++checked;
+      break;
+    }
+  }
+  EXPECT_GE(checked, 3);
 }
 
 // Destroying the odometry while a prediction runs must wait for it, not crash.

@@ -145,6 +145,7 @@ void KeyframeGraph::loadMap(const std::vector<MapKeyframe>& keyframes) {
       throw Error("map key-frame " + std::to_string(m.id) + ": " + e.what());
     }
     graph_.addNode(m.id, geometry::Sim3::fromSE3(m.T_w_kf), true);  // the map's frame: held
+    segment_[m.id] = keyframes.front().id;                           // one piece
     odometry_poses_.emplace(m.id, m.T_w_kf);
     nodes_[m.id] = std::move(node);
   }
@@ -572,7 +573,8 @@ int KeyframeGraph::bundleEdges(const Node& k, const loop::LoopDetector::Features
 
 void KeyframeGraph::addEdge(const Node& from, const Node& to, const geometry::Sim3& S_from_to, double sigma_t,
                             double sigma_r, double sigma_s, bool removable,
-                            const std::optional<Eigen::Matrix<double, 6, 6>>& information) {
+                            const std::optional<Eigen::Matrix<double, 6, 6>>& information, bool measured) {
+  if (measured) joinSegments(from.id, to.id);
   optimize::PoseGraphEdge e;
   e.from = from.id;
   e.to = to.id;
@@ -583,6 +585,14 @@ void KeyframeGraph::addEdge(const Node& from, const Node& to, const geometry::Si
   e.removable = removable;
   e.information = information;
   graph_.addEdge(e);
+}
+
+void KeyframeGraph::joinSegments(int a, int b) {
+  const auto ia = segment_.find(a), ib = segment_.find(b);
+  if (ia == segment_.end() || ib == segment_.end() || ia->second == ib->second) return;
+  const int from = ib->second, to = ia->second;
+  for (auto& [id, segment] : segment_)
+    if (segment == from) segment = to;
 }
 
 void KeyframeGraph::process(const publish::KeyframeReport& r) {
@@ -621,6 +631,7 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
   }
   if (!parent) {
     graph_.addNode(k.id, geometry::Sim3::fromSE3(k.T_w_kf_odometry), true);  // anchors the gauge
+    segment_[k.id] = k.id;
     loops_.add(k.id, std::move(features));
     return;
   }
@@ -661,9 +672,12 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
   spdlog::debug("key-frame {}: parent {}, depth ratio {:.3f}", k.id, parent->id, rho);
   // Placed where the graph has its parent, so earlier corrections carry over to it.
   graph_.addNode(k.id, graph_.pose(parent->id) * S_p_k);
+  // A guessed pose starts a piece of its own, unless the features measured its rotation (what the loops'
+  // rotation check below compares with).
+  segment_[k.id] = guessed && !R_p_k ? k.id : segment_.at(parent->id);
   if (guessed)
     addEdge(*parent, k, S_p_k, settings_.reinit_sigma, R_p_k ? tracking_sigma_rotation : settings_.reinit_sigma,
-            settings_.reinit_sigma, false);
+            settings_.reinit_sigma, false, std::nullopt, false);
   else
     addEdge(*parent, k, S_p_k, settings_.tracking_sigma_translation, tracking_sigma_rotation,
             settings_.tracking_sigma_log_scale, false, tracking_information);
@@ -719,6 +733,9 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
   // Loops: older key-frames that look the same, whatever the graph thinks of where they are.
   std::vector<std::pair<int, int>> new_loops;
   std::map<int, geometry::Sim3> loop_poses;  // loop key-frames for the bundle, where their loops place them
+  // Where the loops are checked against: the graph's pose of k, or after a loop that joined k's piece of the
+  // map to another, where that loop puts it (the graph is optimised only after all of them).
+  geometry::Sim3 S_w_k_loops = S_w_k;
   if (settings_.loop_closure && k.id - settings_.loop_min_separation >= 0) {
     for (loop::FeatureMatches& m : loops_.query(features, *feature_camera_, k.id - settings_.loop_min_separation)) {
       const loop::LoopCandidate c = m.pose;
@@ -727,16 +744,23 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
       const Node& j = *nodes_.at(c.id);
       // S_j_k as the graph has it now, against the match's rotation.
       const double from_graph =
-          angleDeg((graph_.pose(c.id).inverse() * S_w_k).so3() * c.T_query_candidate.so3());
-      const auto S = from_graph <= settings_.loop_max_rotation_from_graph_deg ? loopMeasurement(j, k, c.T_query_candidate)
-                                                                              : std::nullopt;
-      spdlog::debug("loop candidate {} for {}: {} matches, {} inliers, {:.1f} deg from the graph: {}", c.id, k.id,
-                    c.matches, c.inliers, from_graph, S ? "edge" : "rejected");
+          angleDeg((graph_.pose(c.id).inverse() * S_w_k_loops).so3() * c.T_query_candidate.so3());
+      // Not between two pieces of the map that nothing measured the rotation between (after a
+      // re-initialisation): there the graph's rotation is a guess, and the check would refuse every loop that
+      // could correct it.
+      const bool one_piece = segment_.at(c.id) == segment_.at(k.id);
+      const auto S = !one_piece || from_graph <= settings_.loop_max_rotation_from_graph_deg
+                         ? loopMeasurement(j, k, c.T_query_candidate)
+                         : std::nullopt;
+      spdlog::debug("loop candidate {} for {}: {} matches, {} inliers, {:.1f} deg from the graph{}: {}", c.id, k.id,
+                    c.matches, c.inliers, from_graph, one_piece ? "" : " (another piece of the map)",
+                    S ? "edge" : "rejected");
       if (!S) {
         ++rejected;
         continue;
       }
       const geometry::Sim3 S_j_k = settings_.optimise_scale ? *S : geometry::Sim3::fromSE3(S->toSE3());
+      if (!one_piece) S_w_k_loops = graph_.pose(c.id) * S_j_k;
       addEdge(j, k, S_j_k, settings_.loop_sigma_translation, settings_.loop_sigma_rotation,
               settings_.loop_sigma_log_scale, true);
       if (settings_.bundle_loops) {

@@ -237,8 +237,13 @@ class KeyframeGraph : public publish::OutputSink {
   // The edges of the key-frames reused since (FrameReport::reused_from_keyframe_id) whose nodes are both in
   // the graph; the others wait for their nodes. Returns how many were added.
   int addReuseEdges();
+  // Adds the edge to the graph; a measured edge also joins its two nodes' pieces (segment_).
   void addEdge(const Node& from, const Node& to, const geometry::Sim3& S_from_to, double sigma_t, double sigma_r,
-               double sigma_s, bool removable, const std::optional<Eigen::Matrix<double, 6, 6>>& information = {});
+               double sigma_s, bool removable, const std::optional<Eigen::Matrix<double, 6, 6>>& information = {},
+               bool measured = true);
+  // The pieces of the map whose relative pose something measured: a re-initialisation starts one of its own
+  // (its edge to the rest is a guess), a loaded map is one; a measured edge between two joins them.
+  void joinSegments(int a, int b);
 
   camera::PinholeCamera camera_;
   std::optional<camera::PinholeCamera> feature_camera_;  // of the loop features (worker only; from the first key-frame)
@@ -253,6 +258,7 @@ class KeyframeGraph : public publish::OutputSink {
 
   // Worker only (read by the accessors after finish()).
   std::map<int, std::unique_ptr<Node>> nodes_;
+  std::map<int, int> segment_;  // key-frame id -> its piece of the map (joinSegments)
   optimize::PoseGraph graph_;
   loop::LoopDetector loops_;
   // Inlier matches (newer's feature, older's feature) by (older id, newer id), for the bundle windows.

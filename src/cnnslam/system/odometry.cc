@@ -442,7 +442,16 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
   if (pending_) {
     // A key-frame whose depth has arrived becomes the active one before this frame is tracked.
     t0 = Clock::now();
-    if (completePending(++pending_->frames_since > settings_.max_pending_frames)) {
+    // Waited for once the camera (as the velocity predicts it) has moved a share of a key-frame spacing past
+    // it: however fast the camera, the new key-frame becomes active near where it was made, and the old one
+    // is not tracked against from further than the spacing the key-frames are made at.
+    const geometry::SE3 T_pending_c = pending_->T_w_c.inverse() * T_w_pred;
+    tracking::KeyframePolicy share = settings_.keyframes;
+    share.max_relative_translation *= settings_.max_pending_spacing;
+    share.max_rotation_deg *= settings_.max_pending_spacing;
+    const bool moved_on = settings_.max_pending_spacing > 0 &&
+                          share.reason(T_pending_c, active_->reference.meanDepth(), 1.0) != nullptr;
+    if (completePending(++pending_->frames_since > settings_.max_pending_frames || moved_on)) {
       keyframe_changed = true;
       a_last_ = b_last_ = 0;  // the brightness model is relative to the key-frame
     }
@@ -475,8 +484,13 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
     if (r.ok || r.usable_share > result.usable_share) result = r;
   }
   // While lost, the best estimate of the pose: an alignment that held geometrically (enough of the key-frame
-  // fits) but failed a residual test is nearer the truth than the last tracked pose.
-  if (!result.ok && result.usable_share >= settings_.tracker.min_usable_share && result.failure != std::string("diverged"))
+  // fits) but failed a residual test is nearer the truth than the last tracked pose. Not one refused as
+  // implausible motion (a fit that jumped tens of degrees: a re-initialisation there starts a map turned by
+  // as much), nor one that diverged.
+  const std::string failure = result.failure;
+  const bool residual_test_failed =
+      failure == "residual too large" || failure == "residual much larger than on recent frames";
+  if (!result.ok && result.usable_share >= settings_.tracker.min_usable_share && residual_test_failed)
     T_w_best_lost_ = active_->T_w_kf * result.T_cur_ref.inverse();
   else if (!result.ok && frames_since_tracked_ == 0)
     T_w_best_lost_ = T_w_last_;

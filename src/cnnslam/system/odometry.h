@@ -130,6 +130,8 @@ struct OdometrySettings {
   // A pending key-frame is waited for once this many frames were tracked past it (about a third of a
   // second of video): a dataset read faster than real time would otherwise outrun the old key-frame.
   int max_pending_frames = 4;
+  // ... or once the camera is this share of the key-frame spacing (translation, rotation) past it (0: off).
+  double max_pending_spacing = 0.5;
 };
 
 struct OdometryStats {

@@ -90,6 +90,7 @@ std::vector<std::pair<std::string, Field>> fields(SystemConfig& c) {
       {"keyframes.max_residual_growth", &c.keyframes.max_residual_growth},
       {"keyframes.reuse_within", &c.keyframes.reuse_within},
       {"keyframes.max_pending_frames", &o.max_pending_frames},
+      {"keyframes.max_pending_spacing", &o.max_pending_spacing},
       // Direct tracking (tracking/direct_tracker.h) and its points (tracking/reference_frame.h).
       {"tracker.huber_k", &t.huber_k},
       {"tracker.image_noise_sigma", &t.image_noise_sigma},
