@@ -402,6 +402,47 @@ TEST(KeyframeGraph, FramesAreReplacedWithTheirKeyframe) {
   }
 }
 
+// A frame that was not tracked holds the odometry's prediction; where tracked frames come on both sides of
+// the gap, trajectory() puts it between them by time (the covered-lens row of the robustness table: ATE
+// 0.134 -> 0.100 m); after the last tracked frame it stays where the odometry had it.
+TEST(KeyframeGraph, AFrameNotTrackedBetweenTrackedOnesIsInterpolated) {
+  const std::vector<geometry::SE3> odometry = driftedPoses(orbit(), 0.0);
+  system::KeyframeGraph graph(orbit().camera, 4, tracking::TrackerSettings{}, tracking::SelectionSettings{}, {});
+  const geometry::SE3 far(geometry::SO3::exp(Eigen::Vector3d(0.5, 0, 0)), Eigen::Vector3d(1, 2, 3));
+  const auto lost = [](int i) { return (i >= 10 && i < 15) || i >= 28; };
+  std::vector<geometry::SE3> given;
+  for (int i = 0; i < 30; ++i) {
+    graph.onKeyframe(report(orbit(), odometry, i, false));
+    publish::FrameReport f;
+    f.index = i;
+    f.timestamp_s = 0.1 * i * i;  // uneven: the interpolation is by time, not by frame count
+    f.tracked = !lost(i);
+    f.T_w_c = lost(i) ? odometry[static_cast<std::size_t>(i)] * far : odometry[static_cast<std::size_t>(i)];
+    f.keyframe_id = i;
+    given.push_back(f.T_w_c);
+    graph.onFrame(f);
+    graph.onKeyframe(report(orbit(), odometry, i, true));
+  }
+  graph.finish();
+  const data::Trajectory t = graph.trajectory();
+  ASSERT_EQ(t.size(), 30u);
+  const data::StampedPose &a = t[9], &b = t[15];
+  for (int k = 10; k < 15; ++k) {
+    const data::StampedPose& p = t[static_cast<std::size_t>(k)];
+    const double s = (p.timestamp_s - a.timestamp_s) / (b.timestamp_s - a.timestamp_s);
+    EXPECT_LT((p.T_w_c.translation() - ((1 - s) * a.T_w_c.translation() + s * b.T_w_c.translation())).norm(), 1e-9)
+        << "frame " << k;
+    const Eigen::Quaterniond q = a.T_w_c.quaternion().slerp(s, b.T_w_c.quaternion());
+    EXPECT_LT(angleDeg(p.T_w_c.so3() * geometry::SO3(q).inverse()), 1e-6) << "frame " << k;
+  }
+  // Lost to the end: the odometry's pose, re-placed with its key-frame as any other.
+  const auto poses = graph.keyframePoses();
+  for (int k = 28; k < 30; ++k) {
+    const geometry::SE3 T_kf_c = odometry[static_cast<std::size_t>(k)].inverse() * given[static_cast<std::size_t>(k)];
+    EXPECT_LT((t[static_cast<std::size_t>(k)].T_w_c.translation() - poses.at(k) * T_kf_c.translation()).norm(), 1e-9);
+  }
+}
+
 TEST(KeyframeGraph, AKeyframeReportedAgainIsNotAddedTwice) {
   const std::vector<geometry::SE3> odometry = driftedPoses(orbit(), 0.0);
   system::KeyframeGraph graph(orbit().camera, 4, tracking::TrackerSettings{}, tracking::SelectionSettings{}, {});

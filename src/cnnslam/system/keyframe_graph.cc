@@ -177,6 +177,7 @@ loop::LoopDetector::Features KeyframeGraph::buildNode(Node& node, const cv::Mat&
 void KeyframeGraph::onFrame(const publish::FrameReport& r) {
   FrameRecord f;
   f.timestamp_s = r.timestamp_s;
+  f.tracked = r.tracked;
   f.T_w_c_odometry = r.T_w_c;
   const auto it = odometry_poses_.find(r.keyframe_id);
   if (it != odometry_poses_.end()) {
@@ -836,6 +837,26 @@ data::Trajectory KeyframeGraph::trajectory() const {
     // S_w_kf * T_kf_c, the frame's offset in the key-frame's units.
     const geometry::SE3 T_w_c(S.so3() * f.T_kf_c.so3(), S.scale() * (S.so3() * f.T_kf_c.translation()) + S.translation());
     out.push_back({f.timestamp_s, T_w_c});
+  }
+  // A frame that was not tracked holds the odometry's prediction from the last tracked pose; where the camera
+  // was found again, the poses on both sides of the gap are known, and the best guess between them is the
+  // interpolation (in time: rotation by slerp, position linear). After the last tracked frame it stays.
+  std::size_t before = frames_.size();  // the last tracked frame so far
+  for (std::size_t i = 0; i < frames_.size(); ++i) {
+    if (!frames_[i].tracked) continue;
+    if (before < frames_.size() && i > before + 1) {
+      const data::StampedPose a = out[before], b = out[i];
+      const Eigen::Quaterniond qa = a.T_w_c.quaternion(), qb = b.T_w_c.quaternion();
+      for (std::size_t k = before + 1; k < i; ++k) {
+        const double dt = b.timestamp_s - a.timestamp_s;
+        // By time where it advances, else by frame count.
+        double s = dt != 0 ? (out[k].timestamp_s - a.timestamp_s) / dt
+                           : static_cast<double>(k - before) / static_cast<double>(i - before);
+        s = std::clamp(s, 0.0, 1.0);
+        out[k].T_w_c = geometry::SE3(qa.slerp(s, qb), (1 - s) * a.T_w_c.translation() + s * b.T_w_c.translation());
+      }
+    }
+    before = i;
   }
   return out;
 }

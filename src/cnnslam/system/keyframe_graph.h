@@ -148,8 +148,9 @@ class KeyframeGraph : public publish::OutputSink {
   // Waits for the queued key-frames (call after the odometry's finish()). Rethrows what the worker failed on.
   void finish();
 
-  // After finish(): the optimised key-frame poses, every frame re-placed with its key-frame, the key-frames as
-  // a trajectory (the rigid part; the scale of a key-frame goes with its depth).
+  // After finish(): the optimised key-frame poses, every frame re-placed with its key-frame (a frame that was
+  // not tracked, between two that were: interpolated between them by time), the key-frames as a trajectory
+  // (the rigid part; the scale of a key-frame goes with its depth).
   std::map<int, geometry::Sim3> keyframePoses() const;
   data::Trajectory trajectory() const;
   data::Trajectory keyframeTrajectory() const;
@@ -192,6 +193,7 @@ class KeyframeGraph : public publish::OutputSink {
   struct FrameRecord {
     double timestamp_s = 0;
     int keyframe_id = -1;
+    bool tracked = false;
     geometry::SE3 T_kf_c, T_w_c_odometry;
   };
   void work(publish::KeyframeReport& r);  // the worker's job: process() timed, its failure named by the key-frame
