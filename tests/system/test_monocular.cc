@@ -236,10 +236,9 @@ TEST(Monocular, APendingKeyframeBecomesActiveWithinHalfASpacingOfWhereItWasMade)
     for (const auto& f : seq) odo.process(f);
     odo.finish();
   }
-  const tracking::KeyframePolicy& policy = settings.keyframes;
   const auto share = [&](const geometry::SE3& T, double depth) {  // of the key-frame spacing
-    return std::max(T.translation().norm() / depth / policy.max_relative_translation,
-                    T.so3().log().norm() * 180.0 / 3.14159265358979323846 / policy.max_rotation_deg);
+    const auto [t, r] = settings.keyframes.spacings(T, depth);
+    return std::max(t, r);
   };
   int checked = 0;
   for (const auto& [id, made] : stages.maps) {

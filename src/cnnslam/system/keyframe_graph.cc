@@ -847,8 +847,8 @@ data::Trajectory KeyframeGraph::trajectory() const {
     if (before < frames_.size() && i > before + 1) {
       const data::StampedPose a = out[before], b = out[i];
       const Eigen::Quaterniond qa = a.T_w_c.quaternion(), qb = b.T_w_c.quaternion();
+      const double dt = b.timestamp_s - a.timestamp_s;
       for (std::size_t k = before + 1; k < i; ++k) {
-        const double dt = b.timestamp_s - a.timestamp_s;
         // By time where it advances, else by frame count.
         double s = dt != 0 ? (out[k].timestamp_s - a.timestamp_s) / dt
                            : static_cast<double>(k - before) / static_cast<double>(i - before);

@@ -193,15 +193,11 @@ bool Odometry::reuseKeyframe(const geometry::SE3& T_w_c, double typical_rms, int
                              publish::FrameReport& report) {
   const tracking::KeyframePolicy& policy = settings_.keyframes;
   if (!(policy.reuse_within > 0)) return false;
-  constexpr double kDeg = 180.0 / 3.14159265358979323846;
   // The nearest key-frames by pose, each within reuse_within of both limits.
   std::vector<std::pair<double, Keyframe*>> near;
   for (const auto& [id, kf] : keyframes_) {
     if (kf == active_) continue;
-    const geometry::SE3 T_kf_c = kf->T_w_kf.inverse() * T_w_c;
-    const double t = T_kf_c.translation().norm() / std::max(1e-6, kf->reference.meanDepth()) /
-                     policy.max_relative_translation;
-    const double r = T_kf_c.so3().log().norm() * kDeg / policy.max_rotation_deg;
+    const auto [t, r] = policy.spacings(kf->T_w_kf.inverse() * T_w_c, kf->reference.meanDepth());
     if (t <= policy.reuse_within && r <= policy.reuse_within) near.push_back({t + r, kf.get()});
   }
   if (near.empty()) return false;
@@ -445,12 +441,9 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
     // Waited for once the camera (as the velocity predicts it) has moved a share of a key-frame spacing past
     // it: however fast the camera, the new key-frame becomes active near where it was made, and the old one
     // is not tracked against from further than the spacing the key-frames are made at.
-    const geometry::SE3 T_pending_c = pending_->T_w_c.inverse() * T_w_pred;
-    tracking::KeyframePolicy share = settings_.keyframes;
-    share.max_relative_translation *= settings_.max_pending_spacing;
-    share.max_rotation_deg *= settings_.max_pending_spacing;
-    const bool moved_on = settings_.max_pending_spacing > 0 &&
-                          share.reason(T_pending_c, active_->reference.meanDepth(), 1.0) != nullptr;
+    const auto [t, r] =
+        settings_.keyframes.spacings(pending_->T_w_c.inverse() * T_w_pred, active_->reference.meanDepth());
+    const bool moved_on = settings_.max_pending_spacing > 0 && std::max(t, r) > settings_.max_pending_spacing;
     if (completePending(++pending_->frames_since > settings_.max_pending_frames || moved_on)) {
       keyframe_changed = true;
       a_last_ = b_last_ = 0;  // the brightness model is relative to the key-frame
@@ -487,10 +480,7 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
   // fits) but failed a residual test is nearer the truth than the last tracked pose. Not one refused as
   // implausible motion (a fit that jumped tens of degrees: a re-initialisation there starts a map turned by
   // as much), nor one that diverged.
-  const std::string failure = result.failure;
-  const bool residual_test_failed =
-      failure == "residual too large" || failure == "residual much larger than on recent frames";
-  if (!result.ok && result.usable_share >= settings_.tracker.min_usable_share && residual_test_failed)
+  if (result.failedOnResidual() && result.usable_share >= settings_.tracker.min_usable_share)
     T_w_best_lost_ = active_->T_w_kf * result.T_cur_ref.inverse();
   else if (!result.ok && frames_since_tracked_ == 0)
     T_w_best_lost_ = T_w_last_;

@@ -168,13 +168,13 @@ TrackingResult DirectTracker::track(const ReferenceFrame& reference, const image
   } else if (result.usable_share < settings_.min_usable_share) {
     result.failure = "too few usable pixels";
   } else if (result.residual_rms > settings_.max_residual_rms) {
-    result.failure = "residual too large";
+    result.failure = kResidualTooLarge;
   } else if (typical_rms > 0 &&
              result.residual_rms > settings_.max_residual_ratio *
                                        std::max(typical_rms, 2.0f * settings_.image_noise_sigma)) {
     // The floor: right after a key-frame residuals are tiny whatever the depth quality, and a good
     // alignment of two noisy images has rms of about sqrt(2) sigma_I anyway.
-    result.failure = "residual much larger than on recent frames";
+    result.failure = kResidualMuchLargerThanRecent;
   } else if (result.hessian_condition < settings_.min_hessian_condition) {
     result.failure = "motion not observable (ill-conditioned)";
   } else {

@@ -6,6 +6,7 @@
 // The residual variance is LSD-SLAM's: 2 sigma_I^2 + (dr/drho)^2 var(rho), the key-frame's inverse-depth
 // uncertainty propagated through the warp. (a, b) is an affine brightness model (as DSO) with a weak prior.
 #include <array>
+#include <string_view>
 
 #include <Eigen/Core>
 
@@ -38,6 +39,11 @@ struct TrackerSettings {
   int depth_error_grid = 4;
 };
 
+// The two residual tests' failures (TrackingResult::failure): an alignment that fails only one of these still
+// fits the key-frame geometrically.
+inline constexpr const char* kResidualTooLarge = "residual too large";
+inline constexpr const char* kResidualMuchLargerThanRecent = "residual much larger than on recent frames";
+
 struct TrackingResult {
   geometry::SE3 T_cur_ref;      // maps key-frame points into the current frame
   float brightness_a = 0.0f;    // I_cur ~= exp(a) I_ref + b
@@ -50,6 +56,10 @@ struct TrackingResult {
   int points_used = 0;          // finest level
   bool ok = false;
   const char* failure = "";     // why not ok
+  bool failedOnResidual() const {
+    const std::string_view f(failure);
+    return !ok && (f == kResidualTooLarge || f == kResidualMuchLargerThanRecent);
+  }
 };
 
 // One reference point's photometric residual r = I_cur(w(p)) - (e^a I_ref + b) at pose (R, t), its

@@ -1,6 +1,9 @@
 #pragma once
 // When to start a new key-frame (paper Sec. 3.3: "if the currently estimated pose is far from that of
 // existing key-frames"): translation relative to the mean scene depth, rotation angle, and overlap.
+#include <algorithm>
+#include <utility>
+
 #include "cnnslam/geometry/se3.h"
 
 namespace cnnslam::tracking {
@@ -22,6 +25,13 @@ struct KeyframePolicy {
   // the old key-frame takes the odometry back into its frame. Half: the reused key-frame lies nearer than
   // the spacing of new ones, so the next criterion does not fire at once.
   double reuse_within = 0.5;
+
+  // How far a pose is in key-frame spacings: its translation over the mean depth and its rotation, each over
+  // its limit (1: where a new key-frame is due).
+  std::pair<double, double> spacings(const geometry::SE3& T, double mean_depth_m) const {
+    return {T.translation().norm() / std::max(1e-6, mean_depth_m) / max_relative_translation,
+            T.so3().log().norm() * (180.0 / 3.14159265358979323846) / max_rotation_deg};
+  }
 
   // Which of the criteria asks for a new key-frame; nullptr when none does.
   const char* reason(const geometry::SE3& T_cur_kf, double mean_depth_m, double overlap, double residual_rms = 0,
