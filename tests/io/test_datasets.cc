@@ -158,6 +158,28 @@ TEST(ImageFolder, NeedsACameraFileAndReadsInNameOrder) {
   EXPECT_NE(errorOf([&] { ds2->frame(3); }).find("the camera is 32x24"), std::string::npos);
 }
 
+TEST(ImageFolder, NumberedNamesAreReadInTheirNumbersOrderWithTheirTimestamps) {
+  // `ffmpeg -i video.mp4 %d.png` writes 1.png ... 12.png: a plain name sort would read 1, 10, 11, 12, 2, ...
+  test::TempDir dir;
+  camera::saveCameraYaml(dir / "camera.yaml", camera::PinholeCamera(32, 24, 30, 30, 15.5, 11.5));
+  for (int i = 1; i <= 12; ++i)
+    cv::imwrite((dir / (std::to_string(i) + ".png")).string(), cv::Mat(24, 32, CV_8UC1, cv::Scalar(i * 10)));
+  auto ds = io::openDataset(dir.path());
+  ASSERT_EQ(ds->size(), 12u);
+  for (size_t i = 0; i < 12; ++i) EXPECT_EQ(ds->frame(i).image_bgr.at<cv::Vec3b>(0, 0)[0], (i + 1) * 10) << i;
+  // "name timestamp" lines in any order: each image takes its own line's time.
+  std::string lines;
+  for (int i = 12; i >= 1; --i) lines += std::to_string(i) + ".png " + std::to_string(100 + 0.5 * i) + "\n";
+  writeText(dir / "times.txt", lines);
+  auto timed = io::openDataset(dir.path());
+  EXPECT_DOUBLE_EQ(timed->frame(0).timestamp_s, 100.5);
+  EXPECT_DOUBLE_EQ(timed->frame(11).timestamp_s, 106.0);
+  // An image without a line is a clear error naming it.
+  writeText(dir / "times.txt", "1.png 1.0\n2.png 2.0\n");
+  const std::string msg = errorOf([&] { io::openDataset(dir.path()); });
+  EXPECT_NE(msg.find("no timestamp for 3.png"), std::string::npos) << msg;
+}
+
 TEST(IclNuim, NumbersGroundTruthByFrameAndDetectsOneBasedFiles) {
   test::TempDir dir;
   const fs::path root = dir / "living_room_traj0_frei_png";

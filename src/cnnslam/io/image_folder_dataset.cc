@@ -1,15 +1,18 @@
-// A plain folder of images (png/jpg, sorted by name) with a camera YAML (camera.yaml inside, or --camera).
-// Timestamps come from times.txt (one per line, or "name timestamp") when present, else frame / fps (30).
+// A plain folder of images (png/jpg, in natural name order: 2.png before 10.png) with a camera YAML (camera.yaml
+// inside, or --calib). Timestamps come from times.txt when present (one per line in the images' order, or
+// "name timestamp" lines, matched by name), else frame / fps (30).
 #include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
+#include <unordered_map>
 
 #include "cnnslam/camera/camera_yaml.h"
 #include "cnnslam/io/image_io.h"
 #include "cnnslam/io/list_dataset.h"
 #include "cnnslam/io/text_lines.h"
 #include "cnnslam/util/error.h"
+#include "cnnslam/util/natural_order.h"
 
 namespace cnnslam::io {
 namespace fs = std::filesystem;
@@ -31,7 +34,9 @@ std::unique_ptr<Dataset> openImageFolder(const fs::path& root, const DatasetOpti
   std::vector<fs::path> images;
   for (const auto& entry : fs::directory_iterator(root))
     if (entry.is_regular_file() && isImageFile(entry.path())) images.push_back(entry.path());
-  std::sort(images.begin(), images.end());
+  std::sort(images.begin(), images.end(), [](const fs::path& a, const fs::path& b) {
+    return util::naturalLess(a.filename().string(), b.filename().string());
+  });
   // A calibration without an image size (DROID-SLAM's) takes the first image's.
   const camera::PinholeCamera cam = camera::loadCameraYaml(yaml, [&]() -> std::optional<camera::ImageSize> {
     if (images.empty()) return std::nullopt;
@@ -41,24 +46,43 @@ std::unique_ptr<Dataset> openImageFolder(const fs::path& root, const DatasetOpti
 
   std::vector<double> times;
   if (fs::exists(root / "times.txt")) {
-    std::ifstream in(root / "times.txt");
+    const fs::path file = root / "times.txt";
+    std::ifstream in(file);
+    std::vector<double> in_order;
+    std::unordered_map<std::string, double> by_name;
     forEachDataLine(in, [&](const std::string& line, int line_no) {
       std::istringstream fields(line);
       std::string a, b;
       fields >> a >> b;
+      const std::string where = file.string() + ": line " + std::to_string(line_no);
       double t = 0;
       try {
         t = std::stod(b.empty() ? a : b);
       } catch (const std::exception&) {
         t = std::nan("");
       }
-      if (!std::isfinite(t))
-        throw Error((root / "times.txt").string() + ": line " + std::to_string(line_no) + ": not a timestamp");
-      times.push_back(t);
+      if (!std::isfinite(t)) throw Error(where + ": not a timestamp");
+      if (b.empty()) {
+        in_order.push_back(t);
+      } else {
+        if (!in_order.empty()) throw Error(where + ": a name and a timestamp, where earlier lines have a timestamp only");
+        if (!by_name.emplace(fs::path(a).filename().string(), t).second) throw Error(where + ": " + a + " twice");
+      }
     });
-    if (times.size() != images.size())
-      throw Error(root / "times.txt", "has " + std::to_string(times.size()) + " timestamps for " +
-                                          std::to_string(images.size()) + " images");
+    if (!by_name.empty()) {
+      // The images' order stays the names'; each takes the timestamp its line gives.
+      for (const fs::path& image : images) {
+        auto it = by_name.find(image.filename().string());
+        if (it == by_name.end()) it = by_name.find(image.stem().string());
+        if (it == by_name.end()) throw Error(file, "has no timestamp for " + image.filename().string());
+        times.push_back(it->second);
+      }
+    } else {
+      times = std::move(in_order);
+      if (times.size() != images.size())
+        throw Error(file, "has " + std::to_string(times.size()) + " timestamps for " + std::to_string(images.size()) +
+                              " images");
+    }
   }
 
   std::vector<FrameEntry> entries;
