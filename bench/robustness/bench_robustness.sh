@@ -6,8 +6,8 @@
 #   RUN_FLAGS="--config my.yaml" bash ...                          (more `run` options for every row)
 # Variants of the 7-Scenes frames in ../shared (bench/robustness/make_variant, renumbered from 0): strides 1-3;
 # 200-frame excerpts from offsets 0-400; the first frame duplicated; 10% of frames dropped (seed 1); reversed;
-# gain x1.5 from mid-sequence; and, summarised apart as "harder", stride 4 and the lens covered for 1 s (30
-# frames from frame 200). With PyDNet. Then rendered sequences (320x240, 200 frames, simulated network):
+# gain x1.5 from mid-sequence; and, summarised apart as "harder", stride 4, the lens covered for 1 s (30
+# frames from frame 200) and a dark block crossing the view (a person walking past, frames 100-179). With PyDNet. Then rendered sequences (320x240, 200 frames, simulated network):
 # 5 hand-held seeds, fast motion (3x the speed), pure rotation, texture-poor (20% of surfaces textured).
 # Each in the default mode (network in the background) and --sequential. Per row: frames tracked, lost,
 # relocalised, re-initialised; ATE Sim(3) of the final and the odometry trajectory; final and network key-frame
@@ -81,11 +81,12 @@ real=(
   "gain x1.5 from mid|--gain-from-mid 1.5"
 )
 # Harder than the variants, summarised on their own so that the means stay comparable:
-# stride 4 (a camera four times as fast) and the lens covered for a second; both lose frames and make the
-# system re-initialise, which none of the variants above does.
+# stride 4 (a camera four times as fast) and the lens covered for a second, which lose frames and make the
+# system re-initialise, which none of the variants above does; and a moving object crossing the view.
 harder=(
   "stride 4|--stride 4"
   "covered 1 s from frame 200|--cover 200 30"
+  "occluder crossing (frames 100-179)|--occlude 100 80"
 )
 if [ -d "$seq" ] && [ -f "$shared/models/pydnet-matterport/pydnet_matterport_640x448.onnx" ]; then
   for kind in real harder; do

@@ -1,10 +1,12 @@
 // make_variant: derives a variant of a 7-Scenes folder (frame-NNNNNN.{color.jpg|png,depth.png,pose.txt}),
 // renumbered from 0 so that any reader takes it as a sequence of its own, for the robustness benchmark:
 //   make_variant SRC OUT [--offset N] [--count N] [--stride N] [--duplicate-first] [--drop SHARE --seed S]
-//                        [--reverse] [--gain-from-mid G] [--cover FROM COUNT]
+//                        [--reverse] [--gain-from-mid G] [--cover FROM COUNT] [--occlude FROM COUNT]
 // Frames are symbolic links to the source's files, except those whose intensities change (--gain-from-mid:
 // every frame from the middle on multiplied by G, saturating, written as PNG so no second JPEG loss; --cover:
-// the variant's frames FROM..FROM+COUNT-1 as a covered lens gives them, dark grey with sensor noise).
+// the variant's frames FROM..FROM+COUNT-1 as a covered lens gives them, dark grey with sensor noise; --occlude:
+// over the frames FROM..FROM+COUNT-1 a dark block 40% of the image wide crosses it from left to right, as a
+// person walking past the camera: a moving object the scene's depth and the key-frames know nothing of).
 // Order of operations: offset and count pick the source frames, then stride, drop, duplicate, reverse.
 #include <algorithm>
 #include <cstdio>
@@ -47,7 +49,7 @@ int main(int argc, char** argv) {
   unsigned seed = 1;
   double drop = 0, gain = 1;
   bool duplicate_first = false, reverse = false;
-  int cover_from = -1, cover_count = 0;
+  int cover_from = -1, cover_count = 0, occlude_from = -1, occlude_count = 0;
   for (int i = 3; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string {
@@ -65,10 +67,13 @@ int main(int argc, char** argv) {
     else if (a == "--cover") {
       cover_from = std::stoi(value());
       cover_count = std::stoi(value());
+    } else if (a == "--occlude") {
+      occlude_from = std::stoi(value());
+      occlude_count = std::stoi(value());
     }
     else fail("unknown option " + a);
   }
-  if (stride < 1 || offset < 0 || !(drop >= 0 && drop < 1) || !(gain > 0) || cover_count < 0)
+  if (stride < 1 || offset < 0 || !(drop >= 0 && drop < 1) || !(gain > 0) || cover_count < 0 || occlude_count < 0)
     fail("option out of range");
 
   const std::regex color_re(R"(frame-(\d{6})\.color\.(png|jpg))");
@@ -114,6 +119,16 @@ int main(int argc, char** argv) {
       cv::theRNG().state = 1234 + n;  // the same variant every time
       cv::randn(noise, cv::Scalar::all(6), cv::Scalar::all(1.0));
       if (!cv::imwrite((out / (s_out + ".color.png")).string(), noise)) fail(out.string() + ": cannot write");
+    } else if (occlude_from >= 0 && static_cast<int>(n) >= occlude_from &&
+               static_cast<int>(n) < occlude_from + occlude_count) {
+      cv::Mat img = cv::imread(color.string(), cv::IMREAD_COLOR);
+      if (img.empty()) fail(color.string() + ": cannot read the image");
+      const int w = img.cols * 2 / 5;
+      const double k = (static_cast<int>(n) - occlude_from) / static_cast<double>(occlude_count);
+      const int x0 = static_cast<int>(-w + k * (img.cols + w));
+      const cv::Rect block = cv::Rect(x0, 0, w, img.rows) & cv::Rect(0, 0, img.cols, img.rows);
+      if (block.area() > 0) img(block).setTo(cv::Scalar(40, 50, 60));
+      if (!cv::imwrite((out / (s_out + ".color.png")).string(), img)) fail(out.string() + ": cannot write");
     } else if (gain != 1 && n >= mid) {
       cv::Mat img = cv::imread(color.string(), cv::IMREAD_COLOR);
       if (img.empty()) fail(color.string() + ": cannot read the image");
