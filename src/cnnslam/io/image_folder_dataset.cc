@@ -65,7 +65,8 @@ std::unique_ptr<Dataset> openImageFolder(const fs::path& root, const DatasetOpti
       if (b.empty()) {
         in_order.push_back(t);
       } else {
-        if (!in_order.empty()) throw Error(where + ": a name and a timestamp, where earlier lines have a timestamp only");
+        if (!in_order.empty())
+          throw Error(where + ": a name and a timestamp, where earlier lines have a timestamp only");
         if (!by_name.emplace(fs::path(a).filename().string(), t).second) throw Error(where + ": " + a + " twice");
       }
     });

@@ -575,8 +575,9 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
                                  : settings_.keyframes.reason(result.T_cur_ref, active_->reference.meanDepth(),
                                                               result.inside_share, result.residual_rms, typical_before);
   if (why_keyframe) {
-    spdlog::debug("frame {}: a key-frame is due ({}; residual rms {:.1f}, typical {:.1f} with its floor, overlap {:.2f})", frame.index,
-                  why_keyframe, result.residual_rms, typical_before, result.inside_share);
+    spdlog::debug("frame {}: a key-frame is due ({}; residual rms {:.1f}, typical {:.1f} with its floor, overlap "
+                  "{:.2f})",
+                  frame.index, why_keyframe, result.residual_rms, typical_before, result.inside_share);
     t0 = Clock::now();
     if (reuseKeyframe(T_w_c, typical_before, frame.index, report)) {
       report.keyframe_ms += ms_since(t0);
