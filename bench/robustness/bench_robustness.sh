@@ -7,7 +7,8 @@
 # Variants of the 7-Scenes frames in ../shared (bench/robustness/make_variant, renumbered from 0): strides 1-3;
 # 200-frame excerpts from offsets 0-400; the first frame duplicated; 10% of frames dropped (seed 1); reversed;
 # gain x1.5 from mid-sequence; and, summarised apart as "harder", stride 4, the lens covered for 1 s (30
-# frames from frame 200) and a dark block crossing the view (a person walking past, frames 100-179). With PyDNet. Then rendered sequences (320x240, 200 frames, simulated network):
+# frames from frame 200) and a dark block crossing the view (a person walking past, frames 100-179). With
+# PyDNet. Then rendered sequences (320x240, 200 frames, simulated network):
 # 5 hand-held seeds, fast motion (3x the speed), pure rotation, texture-poor (20% of surfaces textured).
 # Each in the default mode (network in the background) and --sequential. Per row: frames tracked, lost,
 # relocalised, re-initialised; ATE Sim(3) of the final and the odometry trajectory; final and network key-frame
