@@ -1,8 +1,10 @@
 #include <gtest/gtest.h>
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "cnnslam/depth/depth_warp.h"
+#include "cnnslam/image/pyramid.h"
 #include "cnnslam/synth/renderer.h"
 #include "cnnslam/synth/scene.h"
 #include "cnnslam/synth/trajectory_gen.h"
@@ -174,4 +176,44 @@ TEST(EpipolarStereo, TexturelessAndNoBaselineGiveNoEstimates) {
     EXPECT_FALSE(r.baseline_ok);
     EXPECT_EQ(r.estimated, 0);
   }
+}
+
+TEST(DepthWarp, WarpedDepthIsDroppedWhereTheImagesDisagreeWhateverTheExposure) {
+  const camera::PinholeCamera cam(320, 240, 262.5, 262.5, 159.5, 119.5);
+  const synth::Scene scene = synth::Scene::generate(3);
+  const auto motion = synth::CameraMotion::create(scene, synth::MotionKind::Handheld, 5.0, 3);
+  const geometry::SE3 T_w_a = motion.poseAt(1.0), T_w_b = motion.poseAt(1.3);
+  const synth::RenderOutput a = synth::render(scene, cam, T_w_a), b = synth::render(scene, cam, T_w_b);
+  cv::Mat grey_a, grey_b;
+  cv::cvtColor(a.bgr, grey_a, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(b.bgr, grey_b, cv::COLOR_BGR2GRAY);
+  grey_b.convertTo(grey_b, -1, 1.4, 0);  // the exposure changed between the views (saturating)
+  const cv::Rect block(100, 0, 80, 240);  // and a dark object walked into the second
+  grey_b(block).setTo(30);
+  image::Pyramid pa(320, 240, 1), pb(320, 240, 1);
+  pa.build(grey_a);
+  pb.build(grey_b);
+  cv::Mat var_a(a.depth_m.size(), CV_32F, cv::Scalar(0.01)), warped, warped_var;
+  depth::warpDepth(a.depth_m, var_a, cam, T_w_b.inverse() * T_w_a, warped, warped_var);
+  cv::Mat checked = warped.clone(), checked_var = warped_var.clone();
+  const int dropped = depth::dropChangedPixels(checked, checked_var, cam, T_w_a.inverse() * T_w_b,
+                                               pa.level(0).intensity, pb.level(0).intensity, pb.level(0).grad_mag);
+  int in = 0, in_dropped = 0, out = 0, out_dropped = 0;
+  for (int y = 0; y < 240; ++y)
+    for (int x = 0; x < 320; ++x) {
+      if (!(warped.at<float>(y, x) > 0)) continue;
+      const bool gone = checked.at<float>(y, x) == 0;
+      EXPECT_EQ(gone, checked_var.at<float>(y, x) == 0);
+      if (block.contains(cv::Point(x, y))) {
+        ++in;
+        in_dropped += gone;
+      } else {
+        ++out;
+        out_dropped += gone;
+      }
+    }
+  EXPECT_EQ(dropped, in_dropped + out_dropped);
+  ASSERT_GT(in, 5000);
+  EXPECT_GT(in_dropped, 0.9 * in) << "the object is not the surface the first view saw";
+  EXPECT_LT(out_dropped, 0.05 * out) << "the rest agrees once the gain is taken out";
 }

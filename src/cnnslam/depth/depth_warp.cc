@@ -42,6 +42,90 @@ void warpDepth(const cv::Mat& depth_src, const cv::Mat& var_src, const camera::P
   }
 }
 
+namespace {
+
+float bilinear(const cv::Mat& img, float x, float y) {
+  const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
+  const float ax = x - x0, ay = y - y0;
+  const float* r0 = img.ptr<float>(y0);
+  const float* r1 = img.ptr<float>(y0 + 1);
+  return (1 - ay) * ((1 - ax) * r0[x0] + ax * r0[x0 + 1]) + ay * ((1 - ax) * r1[x0] + ax * r1[x0 + 1]);
+}
+
+float medianOf(std::vector<float>& v) {
+  auto mid = v.begin() + static_cast<long>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+}  // namespace
+
+int dropChangedPixels(cv::Mat& depth_dst, cv::Mat& var_dst, const camera::PinholeCamera& camera,
+                      const geometry::SE3& T_src_dst, const cv::Mat& intensity_src, const cv::Mat& intensity_dst,
+                      const cv::Mat& grad_mag_dst) {
+  CV_Assert(depth_dst.type() == CV_32FC1 && intensity_src.type() == CV_32FC1 && intensity_dst.type() == CV_32FC1 &&
+            grad_mag_dst.type() == CV_32FC1 && intensity_src.size() == depth_dst.size() &&
+            intensity_dst.size() == depth_dst.size() && grad_mag_dst.size() == depth_dst.size());
+  CV_Assert(var_dst.empty() || var_dst.size() == depth_dst.size());
+  const Eigen::Matrix3f R = T_src_dst.rotationMatrix().cast<float>();
+  const Eigen::Vector3f t = T_src_dst.translation().cast<float>();
+  const float fx = static_cast<float>(camera.fx()), fy = static_cast<float>(camera.fy());
+  const float cx = static_cast<float>(camera.cx()), cy = static_cast<float>(camera.cy());
+  const int w = depth_dst.cols, h = depth_dst.rows;
+  // Each warped pixel's intensity in the source (where its 3D point came from); -1: not inside.
+  cv::Mat src_at(depth_dst.size(), CV_32FC1, cv::Scalar(-1.0f));
+  std::vector<float> ratios;
+  ratios.reserve(depth_dst.total() / 2);
+  for (int y = 0; y < h; ++y) {
+    const float* d = depth_dst.ptr<float>(y);
+    const float* id = intensity_dst.ptr<float>(y);
+    float* s = src_at.ptr<float>(y);
+    for (int x = 0; x < w; ++x) {
+      const float z = d[x];
+      if (!(z > 0)) continue;
+      const Eigen::Vector3f p = R * Eigen::Vector3f((x - cx) / fx * z, (y - cy) / fy * z, z) + t;
+      if (p.z() <= 1e-3f) continue;
+      const float u = fx * p.x() / p.z() + cx, v = fy * p.y() / p.z() + cy;
+      if (!(u >= 0 && v >= 0 && u < w - 1 && v < h - 1)) continue;
+      s[x] = bilinear(intensity_src, u, v);
+      // Not near black or saturation, where a gain is not seen.
+      if (s[x] > 8 && s[x] < 247 && id[x] > 8 && id[x] < 247) ratios.push_back(id[x] / s[x]);
+    }
+  }
+  if (ratios.size() < 100) return 0;  // too little to measure the images' agreement by
+  const float gain = medianOf(ratios);
+  std::vector<float>& diffs = ratios;  // reused
+  diffs.clear();
+  for (int y = 0; y < h; ++y) {
+    const float* s = src_at.ptr<float>(y);
+    const float* id = intensity_dst.ptr<float>(y);
+    for (int x = 0; x < w; ++x)
+      if (s[x] >= 0) diffs.push_back(id[x] - gain * s[x]);
+  }
+  const float centre = medianOf(diffs);
+  for (float& r : diffs) r = std::abs(r - centre);
+  const float sigma = std::max(1.0f, 1.4826f * medianOf(diffs));
+  int dropped = 0;
+  for (int y = 0; y < h; ++y) {
+    const float* s = src_at.ptr<float>(y);
+    const float* id = intensity_dst.ptr<float>(y);
+    const float* g = grad_mag_dst.ptr<float>(y);
+    float* d = depth_dst.ptr<float>(y);
+    float* u = var_dst.empty() ? nullptr : var_dst.ptr<float>(y);
+    for (int x = 0; x < w; ++x) {
+      if (s[x] < 0) continue;
+      // Clipped (black or saturated) in either image: the difference says nothing.
+      if (!(id[x] > 8 && id[x] < 247 && gain * s[x] > 8 && gain * s[x] < 247)) continue;
+      const float r = id[x] - gain * s[x] - centre;
+      if (r * r <= 9 * sigma * sigma + 0.25f * g[x] * g[x]) continue;
+      d[x] = 0;
+      if (u) u[x] = 0;
+      ++dropped;
+    }
+  }
+  return dropped;
+}
+
 double medianDepthRatio(const cv::Mat& reference, const cv::Mat& estimate, int min_pixels) {
   CV_Assert(reference.size() == estimate.size() && reference.type() == CV_32FC1 && estimate.type() == CV_32FC1);
   std::vector<float> ratios;

@@ -48,6 +48,13 @@ bool CnnDepthSource::complete(const KeyframeDepthRequest& request, Prediction pr
     const geometry::SE3 T_new_prev = request.T_w_c.inverse() * request.T_w_previous;
     depth::warpDepth(*request.previous_depth_m, request.previous_var_m2 ? *request.previous_var_m2 : cv::Mat(),
                      request.to_processing.output(), T_new_prev, warped, warped_var, settings_.sigma_p2);
+    if (settings_.image_check && request.image && request.previous_image) {
+      const int dropped = depth::dropChangedPixels(warped, warped_var, request.to_processing.output(),
+                                                   T_new_prev.inverse(), request.previous_image->intensity,
+                                                   request.image->intensity, request.image->grad_mag);
+      spdlog::debug("key-frame at frame {}: {} propagated pixels dropped where the images disagree",
+                    request.raw.index, dropped);
+    }
   }
   // A relative prediction is brought to the map by its median ratio to the neighbour's depth; where there is
   // no neighbour in view (the first key-frame, or one made after tracking was lost) the last fit is still the

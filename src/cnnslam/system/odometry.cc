@@ -136,6 +136,10 @@ bool Odometry::completeKeyframe(const data::Frame& frame, const cv::Mat& image_p
     request.previous_depth_m = &how.depth_reference->depth_m;
     request.previous_var_m2 = &previous_var;
     request.T_w_previous = how.depth_reference->T_w_kf;
+    if (how.depth_reference->pyramid) {
+      request.image = &pyramid->level(0);
+      request.previous_image = &how.depth_reference->pyramid->level(0);
+    }
   }
   if (!depth_source_.complete(request, std::move(prediction), depth, var)) {
     ++stats_.keyframe_depth_failures;

@@ -31,6 +31,10 @@ struct KeyframeDepthRequest {
   const cv::Mat* previous_depth_m = nullptr;   // nearest key-frame's depth (processing resolution), if any
   const cv::Mat* previous_var_m2 = nullptr;
   geometry::SE3 T_w_previous;
+  // The two key-frames' images (processing resolution), where both are at hand: where they disagree the
+  // scene changed and the previous depth is not used (depth::dropChangedPixels).
+  const image::PyramidLevel* image = nullptr;
+  const image::PyramidLevel* previous_image = nullptr;
 };
 
 // Gives a new key-frame its depth (and variance) at the processing resolution, in two steps: predict() is

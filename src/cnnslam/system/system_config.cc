@@ -127,6 +127,7 @@ std::vector<std::pair<std::string, Field>> fields(SystemConfig& c) {
       {"cnn_depth.first_relative_sigma", &c.cnn_depth.first_relative_sigma},
       {"cnn_depth.min_relative_sigma", &c.cnn_depth.min_relative_sigma},
       {"cnn_depth.sigma_p2", &c.cnn_depth.sigma_p2},
+      {"cnn_depth.image_check", &c.cnn_depth.image_check},
       // The global model (map/global_model.h, map/surfel_fusion.h) and its mesh (map/model_mesh.h).
       {"global_model.fusion", &c.global_model.fusion},
       {"global_model.stride", &c.global_model.stride},
