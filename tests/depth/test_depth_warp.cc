@@ -11,11 +11,25 @@
 
 using namespace cnnslam;
 
+namespace {
+
+// A rendered scene seen from two hand-held poses 0.3 s apart.
+struct TwoViews {
+  camera::PinholeCamera cam{320, 240, 262.5, 262.5, 159.5, 119.5};
+  synth::Scene scene = synth::Scene::generate(3);
+  geometry::SE3 T_w_a, T_w_b;
+  TwoViews() {
+    const auto motion = synth::CameraMotion::create(scene, synth::MotionKind::Handheld, 5.0, 3);
+    T_w_a = motion.poseAt(1.0);
+    T_w_b = motion.poseAt(1.3);
+  }
+};
+
+}  // namespace
+
 TEST(DepthWarp, RenderedDepthMovesIntoTheOtherView) {
-  const camera::PinholeCamera cam(320, 240, 262.5, 262.5, 159.5, 119.5);
-  const synth::Scene scene = synth::Scene::generate(3);
-  const auto motion = synth::CameraMotion::create(scene, synth::MotionKind::Handheld, 5.0, 3);
-  const geometry::SE3 T_w_a = motion.poseAt(1.0), T_w_b = motion.poseAt(1.3);
+  const TwoViews v;
+  const auto& [cam, scene, T_w_a, T_w_b] = v;
   const cv::Mat da = synth::renderDepth(scene, cam, T_w_a), db = synth::renderDepth(scene, cam, T_w_b);
   cv::Mat var_a(da.size(), CV_32F, cv::Scalar(0.01)), warped, warped_var;
   depth::warpDepth(da, var_a, cam, T_w_b.inverse() * T_w_a, warped, warped_var, 1e-4);
@@ -179,10 +193,8 @@ TEST(EpipolarStereo, TexturelessAndNoBaselineGiveNoEstimates) {
 }
 
 TEST(DepthWarp, WarpedDepthIsDroppedWhereTheImagesDisagreeWhateverTheExposure) {
-  const camera::PinholeCamera cam(320, 240, 262.5, 262.5, 159.5, 119.5);
-  const synth::Scene scene = synth::Scene::generate(3);
-  const auto motion = synth::CameraMotion::create(scene, synth::MotionKind::Handheld, 5.0, 3);
-  const geometry::SE3 T_w_a = motion.poseAt(1.0), T_w_b = motion.poseAt(1.3);
+  const TwoViews v;
+  const auto& [cam, scene, T_w_a, T_w_b] = v;
   const synth::RenderOutput a = synth::render(scene, cam, T_w_a), b = synth::render(scene, cam, T_w_b);
   cv::Mat grey_a, grey_b;
   cv::cvtColor(a.bgr, grey_a, cv::COLOR_BGR2GRAY);

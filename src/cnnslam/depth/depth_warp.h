@@ -24,8 +24,8 @@ void warpDepth(const cv::Mat& depth_src, const cv::Mat& var_src, const camera::P
 // source's at the same 3D point differ by more than the images' noise and half a pixel of misalignment
 // allow: r^2 > (3 sigma)^2 + (0.5 |grad I_dst|)^2, with r = I_dst - g I_src - o. The gain g (exposure) is
 // the median ratio of the two intensities, o the differences' median and sigma their robust spread (1.4826
-// MAD, at least one grey level), all measured on the pixels themselves. intensity_src / intensity_dst / grad_mag_dst:
-// CV_32F, the size of the depth. Returns the number of pixels dropped.
+// MAD, at least one grey level), all measured on the pixels themselves. intensity_src, intensity_dst and
+// grad_mag_dst: CV_32F, the size of the depth. Returns the number of pixels dropped.
 int dropChangedPixels(cv::Mat& depth_dst, cv::Mat& var_dst, const camera::PinholeCamera& camera,
                       const geometry::SE3& T_src_dst, const cv::Mat& intensity_src, const cv::Mat& intensity_dst,
                       const cv::Mat& grad_mag_dst);
