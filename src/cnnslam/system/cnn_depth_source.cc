@@ -41,18 +41,22 @@ bool CnnDepthSource::complete(const KeyframeDepthRequest& request, Prediction pr
   }
   depth_m = prediction.depth_m;
 
-  // The nearest key-frame's depth seen from the new one: the scale reference (relative networks) and the
-  // consistency check of eq. 6.
-  cv::Mat warped, warped_var;
+  // The nearest key-frame's depth seen from the new one: the scale reference (relative networks), the
+  // consistency check of eq. 6 and, where the images agree if image_check is on, what eq. 7-9 fuse.
+  cv::Mat warped, warped_var, to_fuse_m, to_fuse_var_m2;
   if (request.previous_depth_m && !request.previous_depth_m->empty()) {
     const geometry::SE3 T_new_prev = request.T_w_c.inverse() * request.T_w_previous;
     depth::warpDepth(*request.previous_depth_m, request.previous_var_m2 ? *request.previous_var_m2 : cv::Mat(),
                      request.to_processing.output(), T_new_prev, warped, warped_var, settings_.sigma_p2);
+    to_fuse_m = warped;
+    to_fuse_var_m2 = warped_var;
     if (settings_.image_check && request.image && request.previous_image) {
-      const int dropped = depth::dropChangedPixels(warped, warped_var, request.to_processing.output(),
+      to_fuse_m = warped.clone();
+      to_fuse_var_m2 = warped_var.clone();
+      const int dropped = depth::dropChangedPixels(to_fuse_m, to_fuse_var_m2, request.to_processing.output(),
                                                    T_new_prev.inverse(), request.previous_image->intensity,
                                                    request.image->intensity, request.image->grad_mag);
-      spdlog::debug("key-frame at frame {}: {} propagated pixels dropped where the images disagree",
+      spdlog::debug("key-frame at frame {}: {} propagated pixels not fused where the images disagree",
                     request.raw.index, dropped);
     }
   }
@@ -101,7 +105,7 @@ bool CnnDepthSource::complete(const KeyframeDepthRequest& request, Prediction pr
   }
   // Eq. 8-9 (the variance of the propagated depth scaled with the map scale is already in metres^2).
   if (settings_.propagate && !warped.empty() && !warped_var.empty())
-    depth::fuseDepth(depth_m, depth_var_m2, warped, warped_var);
+    depth::fuseDepth(depth_m, depth_var_m2, to_fuse_m, to_fuse_var_m2);
   return valid > 100;
 }
 

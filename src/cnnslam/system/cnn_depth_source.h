@@ -23,10 +23,11 @@ struct CnnDepthSettings {
   // Eq. 7-9: fuse the new key-frame's depth with the nearest key-frame's, propagated into it.
   bool propagate = true;
   double sigma_p2 = 1e-4;  // white-noise variance added on propagation (m^2), as LSD-SLAM's
-  // The previous key-frame's depth is used (scale fit, eq. 6, eq. 7-9) only where the two key-frames' images
-  // agree (depth::dropChangedPixels): a moving object or a changed scene is no evidence of the surface. Off:
-  // on the robustness table it helps --sequential and the renders but not the default mode's worst rows
-  // (docs/robustness.md, tenth session).
+  // Eq. 7-9 fuse the previous key-frame's depth only where the two key-frames' images agree
+  // (depth::dropChangedPixels): a moving object or a changed scene is no evidence of the surface (the scale
+  // fit and eq. 6 use every propagated pixel). Off: on the robustness table it improves every mean and worst
+  // but the real variants' worst in the default mode (stride 3, 0.078 -> 0.102 m; docs/robustness.md, tenth
+  // session).
   bool image_check = false;
 };
 

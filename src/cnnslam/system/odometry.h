@@ -32,7 +32,7 @@ struct KeyframeDepthRequest {
   const cv::Mat* previous_var_m2 = nullptr;
   geometry::SE3 T_w_previous;
   // The two key-frames' images (processing resolution), where both are at hand: where they disagree the
-  // scene changed and the previous depth is not used (depth::dropChangedPixels).
+  // scene changed and the previous depth is not fused (depth::dropChangedPixels).
   const image::PyramidLevel* image = nullptr;
   const image::PyramidLevel* previous_image = nullptr;
 };
