@@ -4,6 +4,8 @@
 #include <cmath>
 #include <vector>
 
+#include "cnnslam/image/interpolation.h"
+
 namespace cnnslam::depth {
 
 void warpDepth(const cv::Mat& depth_src, const cv::Mat& var_src, const camera::PinholeCamera& camera,
@@ -44,14 +46,6 @@ void warpDepth(const cv::Mat& depth_src, const cv::Mat& var_src, const camera::P
 
 namespace {
 
-float bilinear(const cv::Mat& img, float x, float y) {
-  const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
-  const float ax = x - x0, ay = y - y0;
-  const float* r0 = img.ptr<float>(y0);
-  const float* r1 = img.ptr<float>(y0 + 1);
-  return (1 - ay) * ((1 - ax) * r0[x0] + ax * r0[x0 + 1]) + ay * ((1 - ax) * r1[x0] + ax * r1[x0 + 1]);
-}
-
 float medianOf(std::vector<float>& v) {
   auto mid = v.begin() + static_cast<long>(v.size() / 2);
   std::nth_element(v.begin(), mid, v.end());
@@ -72,6 +66,8 @@ int dropChangedPixels(cv::Mat& depth_dst, cv::Mat& var_dst, const camera::Pinhol
   const float fx = static_cast<float>(camera.fx()), fy = static_cast<float>(camera.fy());
   const float cx = static_cast<float>(camera.cx()), cy = static_cast<float>(camera.cy());
   const int w = depth_dst.cols, h = depth_dst.rows;
+  // Near black or saturation a difference (or a gain) is not seen.
+  const auto unclipped = [](float i) { return i > 8 && i < 247; };
   // Each warped pixel's intensity in the source (where its 3D point came from); -1: not inside.
   cv::Mat src_at(depth_dst.size(), CV_32FC1, cv::Scalar(-1.0f));
   std::vector<float> ratios;
@@ -87,9 +83,8 @@ int dropChangedPixels(cv::Mat& depth_dst, cv::Mat& var_dst, const camera::Pinhol
       if (p.z() <= 1e-3f) continue;
       const float u = fx * p.x() / p.z() + cx, v = fy * p.y() / p.z() + cy;
       if (!(u >= 0 && v >= 0 && u < w - 1 && v < h - 1)) continue;
-      s[x] = bilinear(intensity_src, u, v);
-      // Not near black or saturation, where a gain is not seen.
-      if (s[x] > 8 && s[x] < 247 && id[x] > 8 && id[x] < 247) ratios.push_back(id[x] / s[x]);
+      s[x] = image::bilinearSample(intensity_src, u, v);
+      if (unclipped(s[x]) && unclipped(id[x])) ratios.push_back(id[x] / s[x]);
     }
   }
   if (ratios.size() < 100) return 0;  // too little to measure the images' agreement by
@@ -114,8 +109,7 @@ int dropChangedPixels(cv::Mat& depth_dst, cv::Mat& var_dst, const camera::Pinhol
     float* u = var_dst.empty() ? nullptr : var_dst.ptr<float>(y);
     for (int x = 0; x < w; ++x) {
       if (s[x] < 0) continue;
-      // Clipped (black or saturated) in either image: the difference says nothing.
-      if (!(id[x] > 8 && id[x] < 247 && gain * s[x] > 8 && gain * s[x] < 247)) continue;
+      if (!(unclipped(id[x]) && unclipped(gain * s[x]))) continue;
       const float r = id[x] - gain * s[x] - centre;
       if (r * r <= 9 * sigma * sigma + 0.25f * g[x] * g[x]) continue;
       d[x] = 0;
@@ -137,9 +131,7 @@ double medianDepthRatio(const cv::Mat& reference, const cv::Mat& estimate, int m
       if (r[x] > 0 && e[x] > 0 && std::isfinite(r[x]) && std::isfinite(e[x])) ratios.push_back(r[x] / e[x]);
   }
   if (static_cast<int>(ratios.size()) < min_pixels) return 0.0;
-  auto mid = ratios.begin() + static_cast<long>(ratios.size() / 2);
-  std::nth_element(ratios.begin(), mid, ratios.end());
-  return *mid;
+  return medianOf(ratios);
 }
 
 int fuseDepth(cv::Mat& depth_a, cv::Mat& var_a, const cv::Mat& depth_b, const cv::Mat& var_b) {
