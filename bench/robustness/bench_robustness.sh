@@ -4,6 +4,7 @@
 #   MODES="default" ONLY="stride" bash bench/robustness/bench_robustness.sh   (a subset: modes, rows matching)
 #   REAL_FLAGS="--model models/pydnet-matterport.yaml" bash ...   (more `run` options for the real variants)
 #   RUN_FLAGS="--config my.yaml" bash ...                          (more `run` options for every row)
+#   DEPTH_SOURCE=sensor bash ...      (every row with that depth source: the RGB-D mode on the same variants)
 # Variants of the 7-Scenes frames in ../shared (bench/robustness/make_variant, renumbered from 0): strides 1-3;
 # 200-frame excerpts from offsets 0-400; the first frame duplicated; 10% of frames dropped (seed 1); reversed;
 # gain x1.5 from mid-sequence; and, summarised apart as "harder", stride 4, the lens covered for 1 s (30
@@ -97,7 +98,7 @@ if [ -d "$seq" ] && [ -f "$shared/models/pydnet-matterport/pydnet_matterport_640
       wanted "$label" || continue
       rm -rf "$work/var"
       "$maker" "$seq" "$work/var" $args > /dev/null
-      for mode in $modes; do run_one "$mode" "$label" "$kind" "$work/var" cnn "${REAL_FLAGS:-}"; done
+      for mode in $modes; do run_one "$mode" "$label" "$kind" "$work/var" "${DEPTH_SOURCE:-cnn}" "${REAL_FLAGS:-}"; done
     done
   done
 else
@@ -119,7 +120,7 @@ for spec in "${rendered[@]}"; do
   wanted "$label" || continue
   rm -rf "$work/syn"
   "$cli" synth --quiet --frames 200 --width 320 --height 240 $args --out "$work/syn" > /dev/null
-  for mode in $modes; do run_one "$mode" "$label" rendered "$work/syn" simulated; done
+  for mode in $modes; do run_one "$mode" "$label" rendered "$work/syn" "${DEPTH_SOURCE:-simulated}"; done
 done
 
 python3 - "$table" <<'PY'

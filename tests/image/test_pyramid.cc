@@ -248,5 +248,30 @@ TEST(Pyramid, LevelIntrinsics) {
   }
 }
 
+TEST(Pyramid, DepthIsNeitherAveragedNorDifferencedAcrossAnEdge) {
+  // Two planes, 1 m and 3 m, meeting between columns 160 and 161 (inside a 2x2 block of level 0); a hole.
+  cv::Mat depth(240, 320, CV_32F, cv::Scalar(1.0f));
+  depth.colRange(161, 320).setTo(3.0f);
+  depth(cv::Rect(40, 40, 10, 10)).setTo(0.0f);
+  image::Pyramid pyr(320, 240, 3);
+  pyr.build(cv::Mat(240, 320, CV_8UC1, cv::Scalar(100)));
+  EXPECT_FALSE(pyr.hasDepth());
+  pyr.buildDepth(depth);
+  ASSERT_TRUE(pyr.hasDepth());
+  const image::PyramidLevel& l1 = pyr.level(1);
+  EXPECT_FLOAT_EQ(l1.depth_m.at<float>(100, 50), 1.0f);
+  EXPECT_FLOAT_EQ(l1.depth_m.at<float>(100, 120), 3.0f);
+  EXPECT_EQ(l1.depth_m.at<float>(100, 80), 0.0f) << "the block across the edge is unknown, not 2 m";
+  EXPECT_EQ(l1.depth_m.at<float>(22, 22), 0.0f) << "the hole stays unknown";
+  const image::PyramidLevel& l0 = pyr.level(0);
+  EXPECT_FLOAT_EQ(l0.depth_gx.at<float>(100, 100), 0.0f);
+  EXPECT_TRUE(std::isnan(l0.depth_gx.at<float>(100, 160))) << "no slope across the edge";
+  EXPECT_TRUE(std::isnan(l0.depth_gx.at<float>(100, 161)));
+  EXPECT_TRUE(std::isnan(l0.depth_gy.at<float>(39, 45))) << "no slope next to the hole";
+  pyr.clearDepth();
+  EXPECT_FALSE(pyr.hasDepth());
+  EXPECT_THROW(pyr.buildDepth(cv::Mat(120, 160, CV_32F, cv::Scalar(1.0f))), Error);
+}
+
 }  // namespace
 }  // namespace cnnslam::image

@@ -328,3 +328,86 @@ TEST_F(TrackerTest, RotationOnlyAlignmentKeepsTheTranslationAndFindsTheTurn) {
   EXPECT_LT(rotErrDeg(full.T_cur_ref, truth), 0.1);
   EXPECT_LT(transErr(full.T_cur_ref, truth), 0.003);
 }
+
+TEST(DepthResidual, JacobianMatchesNumericDerivative) {
+  // A smooth depth surface, so central differences are the true slope to first order.
+  cv::Mat depth(240, 320, CV_32F);
+  for (int y = 0; y < 240; ++y)
+    for (int x = 0; x < 320; ++x)
+      depth.at<float>(y, x) = 2.0f + 0.4f * std::sin(x / 35.0f) * std::cos(y / 45.0f) + 0.002f * x;
+  image::Pyramid pyr(320, 240, 3);
+  pyr.build(cv::Mat(240, 320, CV_8UC1, cv::Scalar(100)));
+  pyr.buildDepth(depth);
+  const SE3 T(geometry::SO3::exp(Eigen::Vector3d(0.02, -0.03, 0.01)), Eigen::Vector3d(0.05, -0.02, 0.03));
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> ux(40, 280), uy(40, 200), uz(1.0f, 4.0f);
+  for (int lvl : {0, 1}) {
+    const auto K = tracking::levelIntrinsics(kCam, lvl);
+    const auto& L = pyr.level(lvl);
+    int checked = 0;
+    for (int trial = 0; trial < 60; ++trial) {
+      const float z = uz(rng);
+      const Eigen::Vector3f p((ux(rng) / (1 << lvl) - K.cx) / K.fx * z, (uy(rng) / (1 << lvl) - K.cy) / K.fy * z, z);
+      tracking::DepthResidual d0;
+      if (!tracking::depthResidual(p, L, K, T.rotationMatrix().cast<float>(), T.translation().cast<float>(), d0))
+        continue;
+      Eigen::Matrix<double, 6, 1> numeric;
+      bool ok = true;
+      for (int d = 0; d < 6; ++d) {
+        const double h = d < 3 ? 1e-2 : 5e-3;
+        auto eval = [&](double s) {
+          Eigen::Matrix<double, 6, 1> xi = Eigen::Matrix<double, 6, 1>::Zero();
+          xi(d) = s;
+          const SE3 Tp = SE3::exp(xi) * T;
+          tracking::DepthResidual dr;
+          ok = ok && tracking::depthResidual(p, L, K, Tp.rotationMatrix().cast<float>(),
+                                             Tp.translation().cast<float>(), dr);
+          return static_cast<double>(dr.r);
+        };
+        numeric(d) = (eval(h) - eval(-h)) / (2 * h);
+      }
+      if (!ok) continue;
+      ++checked;
+      // The z-translation entry is about -1 whatever the surface; a wrong sign or axis is off by order 1.
+      EXPECT_LT((d0.J.cast<double>() - numeric).norm(), 0.05 * std::max(1.0, numeric.norm()))
+          << "level " << lvl << "\nanalytic " << d0.J.transpose() << "\nnumeric  " << numeric.transpose();
+    }
+    EXPECT_GT(checked, 40);
+  }
+}
+
+// RGB-D: where the images carry no texture (noise only), the sensor's depth alone gives the pose; without
+// the depth residual the same tracking finds nothing.
+TEST_F(TrackerTest, TheSensorsDepthTracksWhereTheImagesHaveNoTexture) {
+  const View cur = renderView(*scene_, motion_->poseAt(2.05));
+  const SE3 truth = cur.T_w_c.inverse() * ref_view_.T_w_c;
+  std::mt19937 rng(11);
+  auto noise_image = [&] {
+    cv::Mat img(240, 320, CV_32F);
+    std::normal_distribution<float> n(128.0f, 1.0f);
+    for (int y = 0; y < 240; ++y)
+      for (int x = 0; x < 320; ++x) img.at<float>(y, x) = n(rng);
+    return img;
+  };
+  image::Pyramid ref_pyr(320, 240, 4), cur_pyr(320, 240, 4);
+  ref_pyr.build(noise_image());
+  cur_pyr.build(noise_image());
+  cur_pyr.buildDepth(cur.depth_m);
+  tracking::SelectionSettings every_cell;
+  every_cell.min_gradient = 0;  // no texture to choose by: one point per cell wherever there is depth
+  const cv::Mat var(240, 320, CV_32F, cv::Scalar(0.005f * 0.005f));  // 5 mm, a Kinect's at 1.5 m
+  tracking::ReferenceFrame reference;
+  reference.build(ref_pyr, kCam, ref_view_.depth_m, var, every_cell);
+  ASSERT_GT(reference.level(0).size(), 1000u);
+  Eigen::Matrix<double, 6, 1> xi;
+  xi << 0.03, -0.02, 0.02, 0.02, -0.025, 0.015;  // 4 cm and about 2 degrees off
+  const SE3 start = SE3::exp(xi) * truth;
+  tracking::TrackerSettings rgbd;
+  rgbd.depth_residual = true;
+  const auto r = tracking::DirectTracker(rgbd).track(reference, cur_pyr, start);
+  EXPECT_LT(transErr(r.T_cur_ref, truth), 0.002);  // measured 0.3 mm and 0.006 degrees
+  EXPECT_LT(rotErrDeg(r.T_cur_ref, truth), 0.05);
+  const auto p = tracking::DirectTracker().track(reference, cur_pyr, start);
+  // Measured: 0.3 m off, and the photometric tests still call it good (the noise matches noise).
+  EXPECT_GT(transErr(p.T_cur_ref, truth), 0.01) << "the test needs images that say nothing about the pose";
+}

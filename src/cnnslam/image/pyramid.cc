@@ -1,5 +1,8 @@
 #include "cnnslam/image/pyramid.h"
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
 #include <string>
 
 #include <opencv2/core/hal/hal.hpp>
@@ -46,6 +49,44 @@ void gradients(PyramidLevel& lv) {
     }
     // OpenCV's SIMD sqrt: a plain std::sqrt loop does not vectorise under -fmath-errno.
     cv::hal::magnitude32f(gx + 1, gy + 1, gm + 1, w - 2);
+  }
+}
+
+bool sameSurface(float a, float b, float max_jump) {
+  return a > 0 && b > 0 && std::abs(a - b) <= max_jump * std::min(a, b);
+}
+
+void downsampleDepth(const cv::Mat& src, cv::Mat& dst, float max_jump) {
+  for (int y = 0; y < dst.rows; ++y) {
+    const float* r0 = src.ptr<float>(2 * y);
+    const float* r1 = src.ptr<float>(2 * y + 1);
+    float* out = dst.ptr<float>(y);
+    for (int x = 0; x < dst.cols; ++x) {
+      const float a = r0[2 * x], b = r0[2 * x + 1], c = r1[2 * x], d = r1[2 * x + 1];
+      const float lo = std::min(std::min(a, b), std::min(c, d)), hi = std::max(std::max(a, b), std::max(c, d));
+      out[x] = lo > 0 && hi - lo <= max_jump * lo ? 0.25f * ((a + b) + (c + d)) : 0.0f;
+    }
+  }
+}
+
+void depthGradients(PyramidLevel& lv, float max_jump) {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  lv.depth_gx.setTo(nan);
+  lv.depth_gy.setTo(nan);
+  for (int y = 1; y < lv.height - 1; ++y) {
+    const float* up = lv.depth_m.ptr<float>(y - 1);
+    const float* mid = lv.depth_m.ptr<float>(y);
+    const float* down = lv.depth_m.ptr<float>(y + 1);
+    float* gx = lv.depth_gx.ptr<float>(y);
+    float* gy = lv.depth_gy.ptr<float>(y);
+    for (int x = 1; x < lv.width - 1; ++x) {
+      const float z = mid[x];
+      if (!sameSurface(z, mid[x - 1], max_jump) || !sameSurface(z, mid[x + 1], max_jump) ||
+          !sameSurface(z, up[x], max_jump) || !sameSurface(z, down[x], max_jump))
+        continue;
+      gx[x] = 0.5f * (mid[x + 1] - mid[x - 1]);
+      gy[x] = 0.5f * (down[x] - up[x]);
+    }
   }
 }
 
@@ -107,6 +148,40 @@ void Pyramid::build(const cv::Mat& image) {
   for (size_t i = 0; i < levels_.size(); ++i) {
     if (i > 0) downsample(levels_[i - 1].intensity, levels_[i].intensity);
     gradients(levels_[i]);
+  }
+}
+
+void Pyramid::buildDepth(const cv::Mat& depth_m, float max_depth_jump) {
+  const PyramidLevel& base = levels_.front();
+  if (depth_m.type() != CV_32FC1 || depth_m.cols != base.width || depth_m.rows != base.height) {
+    throw Error("image pyramid: depth is " + sizeText(depth_m.cols, depth_m.rows) + " " +
+                cv::typeToString(depth_m.type()) + ", the pyramid was made for " + sizeText(base.width, base.height) +
+                " CV_32FC1");
+  }
+  for (size_t i = 0; i < levels_.size(); ++i) {
+    PyramidLevel& lv = levels_[i];
+    // Allocated on first use only: a pyramid without depth carries none.
+    lv.depth_m.create(lv.height, lv.width, CV_32F);
+    lv.depth_gx.create(lv.height, lv.width, CV_32F);
+    lv.depth_gy.create(lv.height, lv.width, CV_32F);
+    if (i == 0) {
+      for (int y = 0; y < lv.height; ++y) {
+        const float* in = depth_m.ptr<float>(y);
+        float* out = lv.depth_m.ptr<float>(y);
+        for (int x = 0; x < lv.width; ++x) out[x] = std::isfinite(in[x]) && in[x] > 0 ? in[x] : 0.0f;
+      }
+    } else {
+      downsampleDepth(levels_[i - 1].depth_m, lv.depth_m, max_depth_jump);
+    }
+    depthGradients(lv, max_depth_jump);
+  }
+}
+
+void Pyramid::clearDepth() {
+  for (PyramidLevel& lv : levels_) {
+    lv.depth_m.release();
+    lv.depth_gx.release();
+    lv.depth_gy.release();
   }
 }
 

@@ -16,6 +16,10 @@ struct PyramidLevel {
   int width = 0;
   int height = 0;
   double scale = 1.0;  // 1 / 2^level: level pixel = scale * level-0 pixel (before the 0.5 shift)
+  // A depth sensor's image of the same frame (Pyramid::buildDepth), empty otherwise. depth_m: CV_32F metres,
+  // 0 unknown; depth_gx / depth_gy: its central differences (m per pixel), NaN where either neighbour is
+  // unknown or on another surface, so that no residual is taken across a depth edge.
+  cv::Mat depth_m, depth_gx, depth_gy;
 };
 
 class Pyramid {
@@ -28,6 +32,13 @@ class Pyramid {
   // width x height (else throws cnnslam::Error). Level 0 is the image as float 0..255;
   // level i+1 is the 2x2 box average of level i (odd sizes drop the last row/column).
   void build(const cv::Mat& image);
+  // depth_m: CV_32FC1 metres (0 or non-finite: unknown), width x height (else throws cnnslam::Error). Level
+  // i+1 is the 2x2 mean where all four depths are known and lie on one surface (within max_depth_jump of
+  // each other, relative), else unknown: averaging across an edge would invent a surface between the two.
+  // clearDepth() drops it (a frame without depth).
+  void buildDepth(const cv::Mat& depth_m, float max_depth_jump = 0.05f);
+  void clearDepth();
+  bool hasDepth() const { return !levels_.front().depth_m.empty(); }
 
   int numLevels() const { return static_cast<int>(levels_.size()); }
   const PyramidLevel& level(int i) const { return levels_.at(static_cast<size_t>(i)); }

@@ -401,6 +401,13 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
   }
   auto t0 = Clock::now();
   current_->build(image_proc_);
+  if (settings_.track_frame_depth && settings_.tracker.depth_residual && !frame.depth_m.empty()) {
+    // Nearest neighbour: interpolating depth would invent surfaces between foreground and background.
+    undistorter_.apply(frame.depth_m, depth_proc_, cv::INTER_NEAREST);
+    current_->buildDepth(depth_proc_, settings_.selection.max_depth_jump);
+  } else if (current_->hasDepth()) {
+    current_->clearDepth();
+  }
   report.pyramid_ms = ms_since(t0);
 
   if (!active_ && map_newest_id_ >= 0) {

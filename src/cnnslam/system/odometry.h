@@ -136,6 +136,10 @@ struct OdometrySettings {
   int max_pending_frames = 4;
   // ... or once the camera is this share of the key-frame spacing (translation, rotation) past it (0: off).
   double max_pending_spacing = 0.5;
+  // Each frame's own depth image (an RGB-D sensor's) in its pyramid, for the tracker's depth residual
+  // (TrackerSettings::depth_residual). Off where frame depth is not a measurement (the simulated network's
+  // input, a dataset's depth read only for the evaluation).
+  bool track_frame_depth = false;
 };
 
 struct OdometryStats {
@@ -255,7 +259,7 @@ class Odometry {
   tracking::DirectTracker tracker_;
 
   std::unique_ptr<image::Pyramid> current_;  // reused each frame; swapped into a key-frame when one is made
-  cv::Mat gray_, image_proc_;  // reused each frame
+  cv::Mat gray_, image_proc_, depth_proc_;  // reused each frame
   cv::Mat stereo_depth_, stereo_var_;
   std::shared_ptr<Keyframe> active_;
   std::unique_ptr<PendingKeyframe> pending_;

@@ -131,6 +131,9 @@ System::System(const camera::PinholeCamera& input_camera, SystemConfig config, S
   settings.async_keyframes = !c.sequential;
   // Refinement only where key-frame depth is an estimate: sensor depth is already better than stereo.
   settings.refinement.enabled = monocular() && c.refine;
+  // The tracker's depth residual on the sensor's depth (RGB-D); a simulated network's input is not a
+  // measurement the tracker may see.
+  settings.track_frame_depth = mode_ == "sensor";
 
   run_log_ = std::make_unique<RunLog>();
   sinks_.add(&recorder_);

@@ -104,6 +104,7 @@ std::vector<std::pair<std::string, Field>> fields(SystemConfig& c) {
       {"tracker.max_residual_ratio", &t.max_residual_ratio},
       {"tracker.min_hessian_condition", &t.min_hessian_condition},
       {"tracker.depth_error_grid", &t.depth_error_grid},
+      {"tracker.depth_residual", &t.depth_residual},
       {"selection.min_gradient", &o.selection.min_gradient},
       {"selection.max_points_level0", &o.selection.max_points_level0},
       {"selection.min_points", &o.selection.min_points},

@@ -23,6 +23,7 @@ void DirectTracker::evaluate(const LevelPoints& pts, const image::PyramidLevel& 
   const float gain = std::exp(a);
   const float sigma_i2 = settings_.image_noise_sigma * settings_.image_noise_sigma;
   const float k = settings_.huber_k;
+  const bool with_depth = settings_.depth_residual && !cur.depth_m.empty();
   // Accumulate in float blocks of points, then into double, for speed without losing precision.
   Eigen::Matrix<float, 8, 8> Hf = Eigen::Matrix<float, 8, 8>::Zero();
   Eigen::Matrix<float, 8, 1> gf = Eigen::Matrix<float, 8, 1>::Zero();
@@ -46,6 +47,16 @@ void DirectTracker::evaluate(const LevelPoints& pts, const image::PyramidLevel& 
     const Eigen::Matrix<float, 8, 1>& J = wr.J;
     Hf.noalias() += (w * J) * J.transpose();
     gf.noalias() += (w * r) * J;
+    DepthResidual dr;
+    if (with_depth && depthResidual(pts.p_ref[i], cur, K, R, t, dr)) {
+      const float z_ref = pts.p_ref[i].z();
+      const float var_z = pts.inv_depth_var[i] * (dr.z_cur * dr.z_cur * dr.z_cur * dr.z_cur + z_ref * z_ref * z_ref * z_ref);
+      const float rz = std::abs(dr.r) / std::sqrt(var_z);
+      const float wz = (rz <= k ? 1.0f : k / rz) / var_z;
+      out.cost += rz <= k ? 0.5 * rz * rz : k * (rz - 0.5 * k);
+      Hf.topLeftCorner<6, 6>().noalias() += (wz * dr.J) * dr.J.transpose();
+      gf.head<6>().noalias() += (wz * dr.r) * dr.J;
+    }
     if (++in_block == 256) {
       out.H += Hf.cast<double>();
       out.g += gf.cast<double>();

@@ -6,6 +6,7 @@
 // The residual variance is LSD-SLAM's: 2 sigma_I^2 + (dr/drho)^2 var(rho), the key-frame's inverse-depth
 // uncertainty propagated through the warp. (a, b) is an affine brightness model (as DSO) with a weak prior.
 #include <array>
+#include <cmath>
 #include <string_view>
 
 #include <Eigen/Core>
@@ -37,6 +38,14 @@ struct TrackerSettings {
   // poseInformation(): a depth network's errors are smooth (a bias over whole regions), not independent per
   // pixel, so they are taken as shared within each cell of a grid this many cells across the image.
   int depth_error_grid = 4;
+  // Where the current frame's pyramid carries a depth sensor's image (RGB-D), each point's depth is a second
+  // residual, r_z = D_cur(w(p)) - z_cur(p), as in DVO (Kerl et al., IROS 2013), weighted by its variance
+  // (the key-frame's inverse-depth variance at both depths: a disparity sensor's noise is about constant in
+  // inverse depth), with the same Huber norm. Each residual weighs by what it measures, so no constant sets
+  // the balance of the two. The quality figures (usable share, residual rms) stay photometric. Off by
+  // default: it needs depth registered to the colour image, which the one real RGB-D sequence here (7-Scenes)
+  // does not have (docs/robustness.md, "The sensor's depth as a residual").
+  bool depth_residual = false;
 };
 
 // The two residual tests' failures (TrackingResult::failure): an alignment that fails only one of these still
@@ -96,6 +105,40 @@ inline bool warpResidual(const Eigen::Vector3f& p_ref, float i_ref, const image:
   // p_c(rho) = R x / rho + t with x = p_ref * rho, so dp_c/drho = -(p_c - t) / rho = -(p_c - t) * z_ref.
   const Eigen::Vector3f dp = -(pc - t) * p_ref.z();
   out.dr_drho = J0 * dp.x() + J1 * dp.y() + J2 * dp.z();
+  return true;
+}
+
+// One reference point's depth residual r = D_cur(w(p)) - z_c(p) at pose (R, t) and its Jacobian on the pose
+// twist (as WarpResidual's; the brightness entries are 0). Returns false outside the image or where the
+// current depth or its gradient is unknown (a depth edge, a hole) at any of the four pixels sampled.
+struct DepthResidual {
+  float r = 0;
+  float z_cur = 0;  // D_cur(w(p)), metres
+  Eigen::Matrix<float, 6, 1> J;
+};
+
+inline bool depthResidual(const Eigen::Vector3f& p_ref, const image::PyramidLevel& cur, const LevelIntrinsics& K,
+                          const Eigen::Matrix3f& R, const Eigen::Vector3f& t, DepthResidual& out) {
+  const Eigen::Vector3f pc = R * p_ref + t;
+  if (pc.z() <= 1e-3f) return false;
+  const float iz = 1.0f / pc.z();
+  const float u = K.fx * pc.x() * iz + K.cx;
+  const float v = K.fy * pc.y() * iz + K.cy;
+  const float max_x = static_cast<float>(K.width) - 2.001f, max_y = static_cast<float>(K.height) - 2.001f;
+  if (!(u >= 1.0f && v >= 1.0f && u <= max_x && v <= max_y)) return false;
+  const int stride = static_cast<int>(cur.depth_m.step1());
+  // The gradient is NaN wherever a neighbour is unknown or across an edge, so a finite bilinear sample of
+  // it means all four pixels are on one known surface.
+  const float dgx = image::bilinearSample(cur.depth_gx.ptr<float>(), stride, u, v);
+  const float dgy = image::bilinearSample(cur.depth_gy.ptr<float>(), stride, u, v);
+  if (!std::isfinite(dgx) || !std::isfinite(dgy)) return false;
+  out.z_cur = image::bilinearSample(cur.depth_m.ptr<float>(), stride, u, v);
+  out.r = out.z_cur - pc.z();
+  // dr/dp_c: the depth image's slope through the projection, minus dz_c/dp_c = (0, 0, 1).
+  const float J0 = dgx * K.fx * iz;
+  const float J1 = dgy * K.fy * iz;
+  const float J2 = -(J0 * pc.x() + J1 * pc.y()) * iz - 1.0f;
+  out.J << J0, J1, J2, -J1 * pc.z() + J2 * pc.y(), J0 * pc.z() - J2 * pc.x(), -J0 * pc.y() + J1 * pc.x();
   return true;
 }
 
