@@ -81,16 +81,23 @@ struct WarpResidual {
   float dr_drho = 0;
 };
 
+// A point in the current camera, its inverse depth and pixel; false behind the camera or outside the image
+// with a margin for bilinear sampling of the value and its central-difference gradient.
+inline bool projectInside(const Eigen::Vector3f& pc, const LevelIntrinsics& K, float& iz, float& u, float& v) {
+  if (pc.z() <= 1e-3f) return false;
+  iz = 1.0f / pc.z();
+  u = K.fx * pc.x() * iz + K.cx;
+  v = K.fy * pc.y() * iz + K.cy;
+  const float max_x = static_cast<float>(K.width) - 2.001f, max_y = static_cast<float>(K.height) - 2.001f;
+  return u >= 1.0f && v >= 1.0f && u <= max_x && v <= max_y;
+}
+
 inline bool warpResidual(const Eigen::Vector3f& p_ref, float i_ref, const image::PyramidLevel& cur,
                          const LevelIntrinsics& K, const Eigen::Matrix3f& R, const Eigen::Vector3f& t, float gain,
                          float b, WarpResidual& out) {
   const Eigen::Vector3f pc = R * p_ref + t;
-  if (pc.z() <= 1e-3f) return false;
-  const float iz = 1.0f / pc.z();
-  const float u = K.fx * pc.x() * iz + K.cx;
-  const float v = K.fy * pc.y() * iz + K.cy;
-  const float max_x = static_cast<float>(K.width) - 2.001f, max_y = static_cast<float>(K.height) - 2.001f;
-  if (!(u >= 1.0f && v >= 1.0f && u <= max_x && v <= max_y)) return false;
+  float iz, u, v;
+  if (!projectInside(pc, K, iz, u, v)) return false;
   const int stride = static_cast<int>(cur.intensity.step1());
   const float ic = image::bilinearSample(cur.intensity.ptr<float>(), stride, u, v);
   const float gx = image::bilinearSample(cur.grad_x.ptr<float>(), stride, u, v) * K.fx;
@@ -120,12 +127,8 @@ struct DepthResidual {
 inline bool depthResidual(const Eigen::Vector3f& p_ref, const image::PyramidLevel& cur, const LevelIntrinsics& K,
                           const Eigen::Matrix3f& R, const Eigen::Vector3f& t, DepthResidual& out) {
   const Eigen::Vector3f pc = R * p_ref + t;
-  if (pc.z() <= 1e-3f) return false;
-  const float iz = 1.0f / pc.z();
-  const float u = K.fx * pc.x() * iz + K.cx;
-  const float v = K.fy * pc.y() * iz + K.cy;
-  const float max_x = static_cast<float>(K.width) - 2.001f, max_y = static_cast<float>(K.height) - 2.001f;
-  if (!(u >= 1.0f && v >= 1.0f && u <= max_x && v <= max_y)) return false;
+  float iz, u, v;
+  if (!projectInside(pc, K, iz, u, v)) return false;
   const int stride = static_cast<int>(cur.depth_m.step1());
   // The gradient is NaN wherever a neighbour is unknown or across an edge, so a finite bilinear sample of
   // it means all four pixels are on one known surface.
