@@ -19,7 +19,7 @@ void DirectTracker::evaluate(const LevelPoints& pts, const image::PyramidLevel& 
   out.H.setZero();
   out.g.setZero();
   out.cost = out.sq_res = out.weight_sum = 0;
-  out.inside = out.good = 0;
+  out.inside = out.good = out.depth_used = 0;
   const float gain = std::exp(a);
   const float sigma_i2 = settings_.image_noise_sigma * settings_.image_noise_sigma;
   const float k = settings_.huber_k;
@@ -54,6 +54,7 @@ void DirectTracker::evaluate(const LevelPoints& pts, const image::PyramidLevel& 
       const float rz = std::abs(dr.r) / std::sqrt(var_z);
       const float wz = (rz <= k ? 1.0f : k / rz) / var_z;
       out.cost += rz <= k ? 0.5 * rz * rz : k * (rz - 0.5 * k);
+      ++out.depth_used;
       Hf.topLeftCorner<6, 6>().noalias() += (wz * dr.J) * dr.J.transpose();
       gf.head<6>().noalias() += (wz * dr.r) * dr.J;
     }
@@ -133,9 +134,9 @@ TrackingResult DirectTracker::track(const ReferenceFrame& reference, const image
       const double a_new = settings_.estimate_brightness ? a + delta(6) : 0.0;
       const double b_new = settings_.estimate_brightness ? b + delta(7) : 0.0;
       eval(T_new, a_new, b_new, trial);
-      // Compare mean costs so a step that pushes points out of view is not rewarded.
-      const double old_mean = normal.cost / std::max(1, normal.inside);
-      const double new_mean = trial.cost / std::max(1, trial.inside);
+      // Compare mean costs so a step that pushes points out of view (or off the known depth) is not rewarded.
+      const double old_mean = normal.cost / std::max(1, normal.inside + normal.depth_used);
+      const double new_mean = trial.cost / std::max(1, trial.inside + trial.depth_used);
       if (new_mean <= old_mean && trial.inside >= normal.inside / 2) {
         T = T_new;
         a = a_new;

@@ -182,6 +182,7 @@ class DirectTracker {
     double sq_res = 0;      // sum of weight * r^2 (for rms)
     double weight_sum = 0;
     int inside = 0, good = 0;
+    int depth_used = 0;     // depth residuals taken (RGB-D)
   };
   void evaluate(const LevelPoints& pts, const image::PyramidLevel& cur, const LevelIntrinsics& K,
                 const Eigen::Matrix3f& R, const Eigen::Vector3f& t, float a, float b, Normal& out) const;
