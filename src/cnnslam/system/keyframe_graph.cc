@@ -532,6 +532,13 @@ int KeyframeGraph::bundleEdges(const Node& k, const loop::LoopDetector::Features
   if (!(scale[static_cast<std::size_t>(last)] > 0)) return 0;
   const geometry::Sim3 S_w_k = geometry::Sim3::fromSE3(r.T_w_c[static_cast<std::size_t>(last)], scale[static_cast<std::size_t>(last)]);
   int edges = 0, rejected = 0, loop_edges = 0;
+  struct PendingEdge {
+    int a;
+    geometry::Sim3 S_j_k;
+    bool loop;
+    std::optional<Matrix6> information;
+  };
+  std::vector<PendingEdge> pending;
   for (int a = 0; a < last; ++a) {
     if (!(scale[static_cast<std::size_t>(a)] > 0)) continue;
     const geometry::Sim3 S_w_j = geometry::Sim3::fromSE3(r.T_w_c[static_cast<std::size_t>(a)], scale[static_cast<std::size_t>(a)]);
@@ -557,12 +564,22 @@ int KeyframeGraph::bundleEdges(const Node& k, const loop::LoopDetector::Features
         D.topLeftCorner<3, 3>() /= scale[static_cast<std::size_t>(a)];
         information = informationOf(D * *C * D);
       }
-    addEdge(*nodes_.at(ids[static_cast<std::size_t>(a)]), k, S_j_k,
-            loop ? settings_.loop_sigma_translation : settings_.bundle_sigma_translation,
-            loop ? settings_.loop_sigma_rotation : settings_.bundle_sigma_rotation, settings_.bundle_sigma_log_scale, true,
-            information);
+    pending.push_back({a, S_j_k, loop, information});
+  }
+  // One window's solution gives all its edges to k (bundle_share_information); a loop key-frame's edge rests
+  // on its own pair's points and is weighted as its loop's.
+  int window_edges = 0;
+  for (const auto& e : pending)
+    if (!e.loop) ++window_edges;
+  const double share =
+      settings_.bundle_share_information && window_edges > 1 ? std::sqrt(static_cast<double>(window_edges)) : 1.0;
+  for (const auto& e : pending) {
+    addEdge(*nodes_.at(ids[static_cast<std::size_t>(e.a)]), k, e.S_j_k,
+            e.loop ? settings_.loop_sigma_translation : share * settings_.bundle_sigma_translation,
+            e.loop ? settings_.loop_sigma_rotation : share * settings_.bundle_sigma_rotation, settings_.bundle_sigma_log_scale, true,
+            e.information);
     ++edges;
-    if (loop) ++loop_edges;
+    if (e.loop) ++loop_edges;
   }
   {
     std::lock_guard<std::mutex> lock(mutex_);

@@ -101,6 +101,12 @@ struct KeyframeGraphSettings {
   // a key-frame (a median over its points) wanders, 3% in five key-frames on the renders; on 7-Scenes ATE
   // Sim(3) over five key-frame spacings is 0.109 m with a log-scale sigma of 0.03, 0.085 m with 1.
   double bundle_sigma_translation = 0.01, bundle_sigma_rotation = 0.005, bundle_sigma_log_scale = 1.0;
+  // A window's edges to the new key-frame all come from one solution: taken as independent, n of them weigh
+  // it n times. So each gets sqrt(n) times the sigmas above, and the window counts once (the measured
+  // information of graph.measured_information is left as it is). Whole table,
+  // mean / worst ATE: real 0.0658 / 0.0845 -> 0.0640 / 0.0790 m (default mode), 0.0579 / 0.0927 -> 0.0552 /
+  // 0.0894 m (--sequential), renders 0.0106 -> 0.0098 m (docs/robustness.md, eleventh session).
+  bool bundle_share_information = true;
   // Each observation of a bundle point refined to sub-pixel from the host key-frame's image at the point
   // (loop/refine_matches.h): on the renders the bundle's edges came from ORB corners half a pixel off.
   bool bundle_refine_matches = true;

@@ -76,6 +76,7 @@ std::vector<std::pair<std::string, Field>> fields(SystemConfig& c) {
       {"graph.bundle_loops", &g.bundle_loops},
       {"graph.bundle_min_inliers", &g.bundle_min_inliers},
       {"graph.bundle_min_scale_samples", &g.bundle_min_scale_samples},
+      {"graph.bundle_share_information", &g.bundle_share_information},
       {"graph.bundle_sigma_translation", &g.bundle_sigma_translation},
       {"graph.bundle_sigma_rotation", &g.bundle_sigma_rotation},
       {"graph.bundle_sigma_log_scale", &g.bundle_sigma_log_scale},
