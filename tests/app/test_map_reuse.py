@@ -77,7 +77,8 @@ with tempfile.TemporaryDirectory(prefix="cnnslam_map_") as tmp:
         lost = run_b["counts"]["lost_frames"]
         err = np.linalg.norm((s * (R @ est_b.T)).T + t - gt_b, axis=1)[lost:]
         rmse = float(np.sqrt((err ** 2).mean()))
-        # Measured 0.142 m (the issue asks 0.10; the map itself ends 0.09 m off, docs/robustness.md): the network's scale differs between the halves of the sequence;
+        # Measured 0.142 m (the issue asks 0.10; the map itself ends 0.09 m off, docs/robustness.md): the
+        # network's scale differs between the halves of the sequence;
         # one continuous --sequential run of all 600 frames, aligned on its first 300 poses, is 0.189 m off on
         # the last 300 by this measure (its second half 10% smaller in scale). 0.20 m still catches a map that
         # is not used (metres off).
