@@ -3,7 +3,7 @@
 // the new one's bundle; feature rotations and the bundle adjustment remove most of a drift without one;
 // without view, loop or bundle edges the odometry stands; frames are re-placed with their key-frame; a
 // key-frame reported again is not added twice; a bad report is a clear error at finish(); loops correct a
-// re-initialised key-frame's guessed rotation however far off it is.
+// re-initialised key-frame's guessed rotation however far off it is. A bundle window counts once.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -304,6 +304,40 @@ TEST(KeyframeGraph, WithMeasuredInformationAnExactOdometryStaysWhereItIs) {
     EXPECT_LT(worst_deg, 0.5 * fixed_deg);
     EXPECT_LT(worst_m, 0.5 * fixed_m);
   }
+}
+
+// A bundle window gives an edge from each of its key-frames to the new one, all from one solution: counted
+// once (bundle_share_information), an exact odometry is pulled less far by the features' errors than when
+// each edge counts as a measurement of its own. (That a drift is still mostly removed is the test above,
+// which runs with the default, shared.)
+TEST(KeyframeGraph, ABundleWindowCountsOnce) {
+  const std::vector<geometry::SE3> odometry = driftedPoses(orbit(), 0.0);
+  double worst_deg[2] = {0, 0}, worst_m[2] = {0, 0};
+  for (const bool shared : {false, true}) {
+    system::KeyframeGraphSettings settings;
+    settings.view_candidates = 0;
+    settings.loop_closure = false;
+    settings.feature_rotations = false;
+    settings.bundle_share_information = shared;
+    // The tracking edges as sure as the bundle's, so that the balance between the two is what moves.
+    settings.tracking_sigma_translation = settings.bundle_sigma_translation;
+    settings.tracking_sigma_rotation = settings.bundle_sigma_rotation;
+    system::KeyframeGraph graph(orbit().camera, 4, tracking::TrackerSettings{}, tracking::SelectionSettings{}, settings);
+    feed(graph, orbit(), odometry);
+    EXPECT_GT(graph.stats().bundle_edges, 40) << "the test needs windows of several edges";
+    for (const auto& [id, S] : graph.keyframePoses()) {
+      const geometry::SE3& truth = orbit().views[static_cast<std::size_t>(id)].T_w_c;
+      worst_deg[shared] = std::max(worst_deg[shared], angleDeg(S.so3() * truth.so3().inverse()));
+      worst_m[shared] = std::max(worst_m[shared], (S.translation() - truth.translation()).norm());
+    }
+    std::printf("window counted once %d: worst key-frame %.3f deg, %.4f m\n", shared, worst_deg[shared],
+                worst_m[shared]);
+  }
+  // Measured: 0.694 deg / 3.72 cm each edge on its own, 0.654 deg / 3.42 cm counted once. Deterministic
+  // renders: a share turned off or inverted (tighter sigmas) fails.
+  EXPECT_GT(worst_deg[0], 0.05) << "the test needs features that pull an exact odometry off";
+  EXPECT_LT(worst_deg[1], 0.97 * worst_deg[0]);
+  EXPECT_LT(worst_m[1], 0.95 * worst_m[0]);
 }
 
 TEST(KeyframeGraph, WithoutViewLoopOrBundleEdgesTheOdometryStands) {
