@@ -48,7 +48,7 @@ void DirectTracker::evaluate(const LevelPoints& pts, const image::PyramidLevel& 
     Hf.noalias() += (w * J) * J.transpose();
     gf.noalias() += (w * r) * J;
     DepthResidual dr;
-    if (with_depth && depthResidual(pts.p_ref[i], cur, K, R, t, dr)) {
+    if (with_depth && depthResidualAt(wr.pc, wr.iz, wr.u, wr.v, cur, K, dr)) {
       const float z_ref = pts.p_ref[i].z();
       const float var_z = pts.inv_depth_var[i] * (dr.z_cur * dr.z_cur * dr.z_cur * dr.z_cur + z_ref * z_ref * z_ref * z_ref);
       const float rz = std::abs(dr.r) / std::sqrt(var_z);

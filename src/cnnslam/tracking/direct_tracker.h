@@ -79,6 +79,8 @@ struct WarpResidual {
   float r = 0;
   Eigen::Matrix<float, 8, 1> J;
   float dr_drho = 0;
+  Eigen::Vector3f pc;      // the point in the current camera, its inverse depth and pixel (for depthResidualAt)
+  float iz = 0, u = 0, v = 0;
 };
 
 // A point in the current camera, its inverse depth and pixel; false behind the camera or outside the image
@@ -92,23 +94,34 @@ inline bool projectInside(const Eigen::Vector3f& pc, const LevelIntrinsics& K, f
   return u >= 1.0f && v >= 1.0f && u <= max_x && v <= max_y;
 }
 
+// dr/dp_c brought to the left-multiplied twist [rho; phi]: the translation columns are dr/dp_c, the
+// rotation columns dr/dp_c * (-[p_c]x).
+inline Eigen::Matrix<float, 6, 1> twistJacobian(float J0, float J1, float J2, const Eigen::Vector3f& pc) {
+  Eigen::Matrix<float, 6, 1> J;
+  J << J0, J1, J2, -J1 * pc.z() + J2 * pc.y(), J0 * pc.z() - J2 * pc.x(), -J0 * pc.y() + J1 * pc.x();
+  return J;
+}
+
 inline bool warpResidual(const Eigen::Vector3f& p_ref, float i_ref, const image::PyramidLevel& cur,
                          const LevelIntrinsics& K, const Eigen::Matrix3f& R, const Eigen::Vector3f& t, float gain,
                          float b, WarpResidual& out) {
   const Eigen::Vector3f pc = R * p_ref + t;
   float iz, u, v;
   if (!projectInside(pc, K, iz, u, v)) return false;
+  out.pc = pc;
+  out.iz = iz;
+  out.u = u;
+  out.v = v;
   const int stride = static_cast<int>(cur.intensity.step1());
   const float ic = image::bilinearSample(cur.intensity.ptr<float>(), stride, u, v);
   const float gx = image::bilinearSample(cur.grad_x.ptr<float>(), stride, u, v) * K.fx;
   const float gy = image::bilinearSample(cur.grad_y.ptr<float>(), stride, u, v) * K.fy;
   out.r = ic - (gain * i_ref + b);
-  // Gradient times the projection Jacobian: dr/dp_c; rotation columns are dr/dp_c * (-[p_c]x).
+  // Gradient times the projection Jacobian: dr/dp_c.
   const float J0 = gx * iz;
   const float J1 = gy * iz;
   const float J2 = -(J0 * pc.x() + J1 * pc.y()) * iz;
-  out.J << J0, J1, J2, -J1 * pc.z() + J2 * pc.y(), J0 * pc.z() - J2 * pc.x(), -J0 * pc.y() + J1 * pc.x(),
-      -gain * i_ref, -1.0f;
+  out.J << twistJacobian(J0, J1, J2, pc), -gain * i_ref, -1.0f;
   // p_c(rho) = R x / rho + t with x = p_ref * rho, so dp_c/drho = -(p_c - t) / rho = -(p_c - t) * z_ref.
   const Eigen::Vector3f dp = -(pc - t) * p_ref.z();
   out.dr_drho = J0 * dp.x() + J1 * dp.y() + J2 * dp.z();
@@ -124,11 +137,9 @@ struct DepthResidual {
   Eigen::Matrix<float, 6, 1> J;
 };
 
-inline bool depthResidual(const Eigen::Vector3f& p_ref, const image::PyramidLevel& cur, const LevelIntrinsics& K,
-                          const Eigen::Matrix3f& R, const Eigen::Vector3f& t, DepthResidual& out) {
-  const Eigen::Vector3f pc = R * p_ref + t;
-  float iz, u, v;
-  if (!projectInside(pc, K, iz, u, v)) return false;
+// From a projection already made (projectInside's pc, iz, u, v; the tracker's photometric residual made it).
+inline bool depthResidualAt(const Eigen::Vector3f& pc, float iz, float u, float v, const image::PyramidLevel& cur,
+                            const LevelIntrinsics& K, DepthResidual& out) {
   const int stride = static_cast<int>(cur.depth_m.step1());
   // The gradient is NaN wherever a neighbour is unknown or across an edge, so a finite bilinear sample of
   // it means all four pixels are on one known surface.
@@ -141,8 +152,15 @@ inline bool depthResidual(const Eigen::Vector3f& p_ref, const image::PyramidLeve
   const float J0 = dgx * K.fx * iz;
   const float J1 = dgy * K.fy * iz;
   const float J2 = -(J0 * pc.x() + J1 * pc.y()) * iz - 1.0f;
-  out.J << J0, J1, J2, -J1 * pc.z() + J2 * pc.y(), J0 * pc.z() - J2 * pc.x(), -J0 * pc.y() + J1 * pc.x();
+  out.J = twistJacobian(J0, J1, J2, pc);
   return true;
+}
+
+inline bool depthResidual(const Eigen::Vector3f& p_ref, const image::PyramidLevel& cur, const LevelIntrinsics& K,
+                          const Eigen::Matrix3f& R, const Eigen::Vector3f& t, DepthResidual& out) {
+  const Eigen::Vector3f pc = R * p_ref + t;
+  float iz, u, v;
+  return projectInside(pc, K, iz, u, v) && depthResidualAt(pc, iz, u, v, cur, K, out);
 }
 
 class DirectTracker {
