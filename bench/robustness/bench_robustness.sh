@@ -5,6 +5,8 @@
 #   REAL_FLAGS="--model models/pydnet-matterport.yaml" bash ...   (more `run` options for the real variants)
 #   RUN_FLAGS="--config my.yaml" bash ...                          (more `run` options for every row)
 #   DEPTH_SOURCE=sensor bash ...      (every row with that depth source: the RGB-D mode on the same variants)
+#   MORE_RENDERS=1 bash ...           (also renders of seeds 6-12, hand-held, summarised apart as "unseen":
+#                                      scenes none of the defaults were judged on)
 # Variants of the 7-Scenes frames in ../shared (bench/robustness/make_variant, renumbered from 0): strides 1-3;
 # 200-frame excerpts from offsets 0-400; the first frame duplicated; 10% of frames dropped (seed 1); reversed;
 # gain x1.5 from mid-sequence; and, summarised apart as "harder", stride 4, the lens covered for 1 s (30
@@ -115,13 +117,22 @@ rendered=(
   "render seed 5 pure rotation|--seed 5 --motion rotation"
   "render seed 3 texture-poor|--seed 3 --textured 0.2"
 )
-for spec in "${rendered[@]}"; do
-  label=${spec%%|*}; args=${spec#*|}
-  wanted "$label" || continue
-  rm -rf "$work/syn"
-  "$cli" synth --quiet --frames 200 --width 320 --height 240 $args --out "$work/syn" > /dev/null
-  for mode in $modes; do run_one "$mode" "$label" rendered "$work/syn" "${DEPTH_SOURCE:-simulated}"; done
-done
+render_rows() {  # kind, specs...
+  local kind=$1 spec label args; shift
+  for spec in "$@"; do
+    label=${spec%%|*}; args=${spec#*|}
+    wanted "$label" || continue
+    rm -rf "$work/syn"
+    "$cli" synth --quiet --frames 200 --width 320 --height 240 $args --out "$work/syn" > /dev/null
+    for mode in $modes; do run_one "$mode" "$label" "$kind" "$work/syn" "${DEPTH_SOURCE:-simulated}"; done
+  done
+}
+render_rows rendered "${rendered[@]}"
+if [ -n "${MORE_RENDERS:-}" ]; then
+  unseen=()
+  for seed in 6 7 8 9 10 11 12; do unseen+=("render seed $seed handheld|--seed $seed"); done
+  render_rows unseen "${unseen[@]}"
+fi
 
 python3 - "$table" <<'PY'
 import math, sys
@@ -136,7 +147,7 @@ hdr = f"{'mode':<10} {'variant':<30} " + " ".join(f"{c:>11}" for c in cols) + " 
 print(hdr)
 print("-" * len(hdr))
 for mode in dict.fromkeys(r[0] for r in rows):
-    for kind in ("real", "harder", "rendered"):
+    for kind in ("real", "harder", "rendered", "unseen"):
         sel = [r for r in rows if r[0] == mode and r[1] == kind]
         if not sel: continue
         for r in sel:

@@ -80,6 +80,8 @@ std::vector<std::pair<std::string, Field>> fields(SystemConfig& c) {
       {"graph.bundle_sigma_translation", &g.bundle_sigma_translation},
       {"graph.bundle_sigma_rotation", &g.bundle_sigma_rotation},
       {"graph.bundle_sigma_log_scale", &g.bundle_sigma_log_scale},
+      {"graph.bundle_sigma_px", &g.bundle.sigma_px},
+      {"graph.bundle_sigma_log_depth", &g.bundle.sigma_log_depth},
       {"graph.bundle_refine_matches", &g.bundle_refine_matches},
       {"graph.bundle_refine_window_px", &g.bundle_refinement.window_px},
       {"graph.bundle_refine_max_back_px", &g.bundle_refinement.max_back_px},
