@@ -6,6 +6,8 @@
 // re-initialised key-frame's guessed rotation however far off it is. A bundle window counts once.
 #include <gtest/gtest.h>
 
+#include <opencv2/core.hpp>
+
 #include <cmath>
 #include <functional>
 
@@ -304,6 +306,69 @@ TEST(KeyframeGraph, WithMeasuredInformationAnExactOdometryStaysWhereItIs) {
     EXPECT_LT(worst_deg, 0.5 * fixed_deg);
     EXPECT_LT(worst_m, 0.5 * fixed_m);
   }
+}
+
+// graph.measured_depth_error: each key-frame's depth error measured (its network depth against its parent's
+// depth) sets its edges' sigmas. An exact odometry on a depth 2% off is held where it is; on a depth 30% off
+// the edges are loose enough for the bundle to remove most of a drift.
+TEST(KeyframeGraph, WithMeasuredDepthErrorTheEdgesFollowTheDepthsAccuracy) {
+  const auto with_noise = [](const publish::KeyframeReport& r, double sigma) {
+    publish::KeyframeReport n = r;
+    cv::Mat noise(r.depth_m.size(), CV_32F);
+    cv::RNG rng(static_cast<std::uint64_t>(r.id) + 1);
+    rng.fill(noise, cv::RNG::NORMAL, 0.0, sigma);
+    cv::exp(noise, noise);
+    n.network_depth_m = r.depth_m.mul(noise);
+    return n;
+  };
+  const auto run = [&](const std::vector<geometry::SE3>& odometry, double sigma, bool measured,
+                       std::vector<double>* errors) {
+    system::KeyframeGraphSettings settings;
+    settings.loop_closure = false;
+    settings.feature_rotations = false;
+    settings.measured_depth_error = measured;
+    system::KeyframeGraph graph(orbit().camera, 4, tracking::TrackerSettings{}, tracking::SelectionSettings{}, settings);
+    for (int i = 0; i < static_cast<int>(odometry.size()); ++i) {
+      graph.onKeyframe(with_noise(report(orbit(), odometry, i, false), sigma));
+      publish::FrameReport f;
+      f.index = i;
+      f.timestamp_s = i;
+      f.T_w_c = odometry[static_cast<std::size_t>(i)];
+      f.tracked = true;
+      f.keyframe_id = i;
+      graph.onFrame(f);
+      graph.onKeyframe(with_noise(report(orbit(), odometry, i, true), sigma));
+    }
+    graph.finish();
+    if (errors) *errors = graph.stats().depth_errors;
+    double worst_deg = 0;
+    for (const auto& [id, S] : graph.keyframePoses())
+      worst_deg = std::max(worst_deg, angleDeg(S.so3() * orbit().views[static_cast<std::size_t>(id)].T_w_c.so3().inverse()));
+    return worst_deg;
+  };
+  const std::vector<geometry::SE3> exact = driftedPoses(orbit(), 0.0);
+  std::vector<double> errors;
+  const double constants_deg = run(exact, 0.02, false, nullptr);
+  const double measured_deg = run(exact, 0.02, true, &errors);
+  ASSERT_GE(errors.size(), 25u);
+  std::nth_element(errors.begin(), errors.begin() + static_cast<long>(errors.size() / 2), errors.end());
+  const double median_error = errors[errors.size() / 2];
+  std::printf("depth 2%% off: measured %.4f; exact odometry pulled %.3f deg with the constants, %.3f measured\n",
+              median_error, constants_deg, measured_deg);
+  EXPECT_NEAR(median_error, 0.02, 0.01);
+  EXPECT_GT(constants_deg, 0.2) << "the test needs features that pull an exact odometry off";
+  EXPECT_LT(measured_deg, 0.5 * constants_deg);
+  // Drifting 2 degrees a key-frame on a depth 30% off: the bundle still corrects it.
+  const std::vector<geometry::SE3> drifted = driftedPoses(orbit(), 2.0);
+  const double drifted_deg = run(drifted, 0.3, true, &errors);
+  double before_deg = 0;
+  for (std::size_t i = 0; i < drifted.size(); ++i)
+    before_deg = std::max(before_deg, angleDeg(drifted[i].so3() * orbit().views[i].T_w_c.so3().inverse()));
+  std::nth_element(errors.begin(), errors.begin() + static_cast<long>(errors.size() / 2), errors.end());
+  std::printf("depth 30%% off: measured %.3f; drift %.1f deg -> %.1f deg\n", errors[errors.size() / 2], before_deg,
+              drifted_deg);
+  EXPECT_NEAR(errors[errors.size() / 2], 0.3, 0.1);
+  EXPECT_LT(drifted_deg, 0.3 * before_deg);
 }
 
 // A bundle window gives an edge from each of its key-frames to the new one, all from one solution: counted

@@ -107,6 +107,8 @@ BundleResult bundleAdjust(const std::vector<BundleKeyframe>& keyframes, const st
     if (p.host < 0 || p.host >= nk) throw Error("bundle adjustment: a point's host is not one of the key-frames");
     if (!(p.depth_prior > 0) || !std::isfinite(p.depth_prior) || !(p.depth > 0) || !std::isfinite(p.depth))
       throw Error("bundle adjustment: a point's depth or depth prior is not positive");
+    if (!(p.sigma_log_depth >= 0) || !std::isfinite(p.sigma_log_depth))
+      throw Error("bundle adjustment: a point's depth prior sigma is negative or not finite");
   }
   for (const BundleObservation& o : observations) {
     if (o.point < 0 || o.point >= np || o.keyframe < 0 || o.keyframe >= nk)
@@ -162,8 +164,10 @@ BundleResult bundleAdjust(const std::vector<BundleKeyframe>& keyframes, const st
       if (!observed[static_cast<std::size_t>(i)]) continue;
       ++used_points;
       // The prior is robust too: a feature on a depth edge may carry the background's depth.
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<DepthPriorCost, 1, 1>(new DepthPriorCost(
-                                   std::log(points[static_cast<std::size_t>(i)].depth_prior), 1.0 / settings.sigma_log_depth)),
+      const BundlePoint& bp = points[static_cast<std::size_t>(i)];
+      const double sigma = bp.sigma_log_depth > 0 ? bp.sigma_log_depth : settings.sigma_log_depth;
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<DepthPriorCost, 1, 1>(
+                                   new DepthPriorCost(std::log(bp.depth_prior), 1.0 / sigma)),
                                new ceres::HuberLoss(2.0), &log_depth[static_cast<std::size_t>(i)]);
     }
     if (used_points == 0) {

@@ -25,6 +25,7 @@ struct BundlePoint {
   Eigen::Vector2d xn_host;      // normalised image coordinates in the host ((u - cx) / fx, (v - cy) / fy)
   double depth_prior = 0;       // > 0: its depth along the host's z axis, as the network has it (window units)
   double depth = 0;             // the estimate (start: the prior)
+  double sigma_log_depth = 0;   // > 0: the prior's own sigma in log depth (else BundleSettings::sigma_log_depth)
 };
 
 struct BundleObservation {

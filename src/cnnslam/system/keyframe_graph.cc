@@ -286,6 +286,38 @@ double KeyframeGraph::depthRatio(const Node& a, const Node& b, const geometry::S
   return *mid;
 }
 
+double KeyframeGraph::depthDisagreement(const Node& a, const cv::Mat& depth_b, const geometry::SE3& T_b_a) const {
+  if (depth_b.empty() || depth_b.type() != CV_32FC1) return 0.0;
+  const tracking::LevelPoints& pts = a.reference.level(0);
+  const Eigen::Matrix3f R = T_b_a.rotationMatrix().cast<float>();
+  const Eigen::Vector3f t = T_b_a.translation().cast<float>();
+  std::vector<float> logs;
+  logs.reserve(pts.size());
+  for (const Eigen::Vector3f& p : pts.p_ref) {
+    const Eigen::Vector3f pc = R * p + t;
+    if (pc.z() <= 1e-3f) continue;
+    const Eigen::Vector2d uv = camera_.project(pc.cast<double>());
+    const int x = static_cast<int>(std::lround(uv.x())), y = static_cast<int>(std::lround(uv.y()));
+    if (x < 0 || y < 0 || x >= depth_b.cols || y >= depth_b.rows) continue;
+    const float z = depth_b.at<float>(y, x);
+    if (z > 0 && std::isfinite(z)) logs.push_back(std::log(z / pc.z()));
+  }
+  if (logs.size() < 50) return 0.0;
+  auto mid = logs.begin() + static_cast<long>(logs.size() / 2);
+  std::nth_element(logs.begin(), mid, logs.end());
+  const float median = *mid;
+  for (float& l : logs) l = std::abs(l - median);
+  std::nth_element(logs.begin(), mid, logs.end());
+  return 1.4826 * static_cast<double>(*mid);
+}
+
+double KeyframeGraph::alignmentSigma(const Node& ref, const geometry::SE3& T_ref_cur) const {
+  if (!settings_.measured_depth_error || !(ref.depth_error > 0)) return 0.0;
+  const double baseline = T_ref_cur.translation().norm() / std::max(1e-6, ref.reference.meanDepth());
+  // Half a pixel over the focal length: what an alignment resolves however good the depth.
+  return std::max(ref.depth_error * baseline, 0.5 / camera_.fx());
+}
+
 std::optional<tracking::TrackingResult> KeyframeGraph::trackKeyframe(const Node& ref, const Node& cur,
                                                                      const geometry::SE3& T_cur_ref_init) {
   const tracking::TrackingResult r =
@@ -332,7 +364,7 @@ std::optional<KeyframeGraph::Measurement> KeyframeGraph::align(const Node& a, co
     return std::nullopt;
   const std::optional<geometry::Sim3> S = similarity(*T_b_a, rho_ab, rho_ba);
   if (!S) return std::nullopt;
-  Measurement m{*S, std::nullopt};
+  Measurement m{*S, std::nullopt, loop.translation().norm() / depth, loop.so3().log().norm()};
   if (settings_.measured_information) {
     const std::optional<Matrix6> I = edgeInformation(
         tracker_.poseInformation(a.reference, pyramidOf(b), *forward, depthError(a.bundle_depths)), S->so3());
@@ -441,6 +473,12 @@ int KeyframeGraph::bundleEdges(const Node& k, const loop::LoopDetector::Features
           bp.host = a;
           bp.xn_host = normalised(feats[static_cast<std::size_t>(a)]->pixels[static_cast<std::size_t>(fa)]);
           bp.depth_prior = bp.depth = S_w[static_cast<std::size_t>(a)].scale() * z;
+          if (settings_.measured_depth_error) {
+            const int id = ids[static_cast<std::size_t>(a)];
+            const auto host = nodes_.find(id);
+            const double delta = id == k.id ? k.depth_error : host != nodes_.end() ? host->second->depth_error : 0.0;
+            if (delta > 0) bp.sigma_log_depth = delta;
+          }
           p = static_cast<int>(points.size());
           points.push_back(bp);
           seen_by.push_back({a});
@@ -688,6 +726,26 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
     }
   }
   spdlog::debug("key-frame {}: parent {}, depth ratio {:.3f}", k.id, parent->id, rho);
+  double tracking_sigma_translation = settings_.tracking_sigma_translation;
+  if (settings_.measured_depth_error && !guessed) {
+    // The disagreement of the parent's depth and k's network depth bounds both their errors: k's own
+    // (its depth starts from its network's) and, where not measured yet, its parent's.
+    const double delta = depthDisagreement(*parent, k.network_depth_m, T_p_k.inverse());
+    if (delta > 0) {
+      k.depth_error = delta;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        stats_.depth_errors.push_back(delta);
+      }
+      Node& p = *nodes_.at(parent->id);
+      if (!(p.depth_error > 0)) p.depth_error = delta;
+      const double sigma = alignmentSigma(p, T_p_k);
+      tracking_sigma_translation = sigma;
+      if (!R_p_k) tracking_sigma_rotation = sigma;
+      spdlog::debug("key-frame {}: depth disagreement with its parent {:.3f}, tracking edge sigma {:.4f}", k.id,
+                    delta, sigma);
+    }
+  }
   // Placed where the graph has its parent, so earlier corrections carry over to it.
   graph_.addNode(k.id, graph_.pose(parent->id) * S_p_k);
   // A guessed pose starts a piece of its own, unless the features measured its rotation (what the loops'
@@ -697,7 +755,7 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
     addEdge(*parent, k, S_p_k, settings_.reinit_sigma, R_p_k ? tracking_sigma_rotation : settings_.reinit_sigma,
             settings_.reinit_sigma, false, std::nullopt, false);
   else
-    addEdge(*parent, k, S_p_k, settings_.tracking_sigma_translation, tracking_sigma_rotation,
+    addEdge(*parent, k, S_p_k, tracking_sigma_translation, tracking_sigma_rotation,
             settings_.tracking_sigma_log_scale, false, tracking_information);
   int view_edges = 0, loop_edges = 0, attempts = 0, rejected = 0, candidates = 0, rotation_edges = 0;
   std::vector<int> linked{parent->id};
@@ -741,9 +799,14 @@ void KeyframeGraph::process(const publish::KeyframeReport& r) {
       ++rejected;
       continue;
     }
-    addEdge(j, k, settings_.optimise_scale ? S->S : geometry::Sim3::fromSE3(S->S.toSE3()),
-            settings_.view_sigma_translation, settings_.view_sigma_rotation, settings_.view_sigma_log_scale, true,
-            S->information);
+    double view_sigma_translation = settings_.view_sigma_translation, view_sigma_rotation = settings_.view_sigma_rotation;
+    if (const double sigma = alignmentSigma(j, S->S.toSE3()); sigma > 0) {
+      // Two estimates of one pose whose difference is d: each is about |d| / sqrt(2) off.
+      view_sigma_translation = std::max(sigma, S->reciprocal_translation / std::sqrt(2.0));
+      view_sigma_rotation = std::max(sigma, S->reciprocal_rotation / std::sqrt(2.0));
+    }
+    addEdge(j, k, settings_.optimise_scale ? S->S : geometry::Sim3::fromSE3(S->S.toSE3()), view_sigma_translation,
+            view_sigma_rotation, settings_.view_sigma_log_scale, true, S->information);
     linked.push_back(id);
     ++view_edges;
   }

@@ -57,6 +57,17 @@ struct KeyframeGraphSettings {
   // measured variance, correlations between rotation and translation included). The sigmas above are then
   // used only for the scale and where a measurement gives no information (loops, re-initialisations).
   bool measured_information = false;
+  // Edge sigmas from each key-frame's depth error as measured, not as a constant assumes: the spread
+  // (1.4826 MAD) of log(new key-frame's network depth / the parent's depth seen from it), two predictions of
+  // one surface that disagree by both their errors. A direct alignment against a depth off by a relative
+  // delta over a baseline b (relative to the mean depth) is off by about delta * b in translation (relative)
+  // and rotation (rad): tracking and view edges get that (a view edge at least half the disagreement of its
+  // two directions), never below half a pixel over the focal length; each bundle point's depth prior gets
+  // its host key-frame's delta. Without a network depth (RGB-D) the constants stay. Off: the renders come
+  // within 1.3 mm of their odometry on seeds 1-4 (0.0098 -> 0.0082 m mean), but the real variants lose
+  // (0.0640 -> 0.0696 m default, 0.0552 -> 0.0634 m --sequential): PyDNet makes the same error from nearby
+  // views, which two of its predictions cannot show (docs/robustness.md, twelfth session).
+  bool measured_depth_error = false;
   // The edge to a re-initialised key-frame's parent (its pose was a guess): translation, rotation (rad)
   // and log scale all this loose, unless the two key-frames' features give the rotation.
   double reinit_sigma = 1.0;
@@ -131,6 +142,7 @@ struct KeyframeGraphStats {
   int rejected_alignments = 0;                 // directions disagreed or tracking failed
   int rejected_edges = 0;                      // taken out by the optimiser as inconsistent
   int optimisations = 0;
+  std::vector<double> depth_errors;            // measured_depth_error: each key-frame's, as measured
   double work_s = 0, optimise_s = 0;           // worker time in all, and in Ceres
   std::vector<std::pair<int, int>> loops;      // (older, newer) key-frame ids of the loop edges
 };
@@ -189,6 +201,7 @@ class KeyframeGraph : public publish::OutputSink {
     // dropped with the pyramid for all but the newest key-frames.
     cv::Mat gray8_features;
     cv::Mat network_depth_m;  // the network's own, at the map's scale (empty without a network)
+    double depth_error = 0;   // measured relative depth error (measured_depth_error; 0: not measured)
     // Built from gray8 when an alignment needs it (pyramidOf) and dropped again for all but the newest
     // key-frames: 21 bytes a pixel, the largest part of a node, and rebuilt exactly (about a millisecond).
     mutable std::unique_ptr<image::Pyramid> pyramid;
@@ -215,6 +228,11 @@ class KeyframeGraph : public publish::OutputSink {
   static constexpr int kKeptPyramids = 8;
   // Median of (b's depth) / (a's point depth seen from b) over a's reference points: b's depth units per a's.
   double depthRatio(const Node& a, const Node& b, const geometry::SE3& T_b_a) const;
+  // 1.4826 MAD of log(depth_b / a's point depth seen from b) over a's reference points (0: too few seen).
+  double depthDisagreement(const Node& a, const cv::Mat& depth_b, const geometry::SE3& T_b_a) const;
+  // measured_depth_error's sigma of a direct alignment against `ref` over the relative pose T_ref_cur (0:
+  // ref's depth error is not measured).
+  double alignmentSigma(const Node& ref, const geometry::SE3& T_ref_cur) const;
   // Direct alignment of `cur` against `ref` from T_cur_ref_init (ref's units); T_cur_ref when it converged.
   std::optional<tracking::TrackingResult> trackKeyframe(const Node& ref, const Node& cur,
                                                        const geometry::SE3& T_cur_ref_init);
@@ -225,6 +243,7 @@ class KeyframeGraph : public publish::OutputSink {
   struct Measurement {
     geometry::Sim3 S;
     std::optional<Eigen::Matrix<double, 6, 6>> information;
+    double reciprocal_translation = 0, reciprocal_rotation = 0;  // the two directions' disagreement (relative, rad)
   };
   // Direct alignment of b against a both ways from T_b_a_init (a's units); S_a_b when the directions agree,
   // with the forward alignment's information.

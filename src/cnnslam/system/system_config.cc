@@ -64,6 +64,7 @@ std::vector<std::pair<std::string, Field>> fields(SystemConfig& c) {
       {"graph.align_max_residual_rms", &g.align_max_residual_rms},
       {"graph.align_finest_level", &g.align_finest_level},
       {"graph.measured_information", &g.measured_information},
+      {"graph.measured_depth_error", &g.measured_depth_error},
       {"graph.feature_rotations", &g.feature_rotations},
       {"graph.feature_rotation_neighbours", &g.feature_rotation_neighbours},
       {"graph.feature_min_inliers", &g.feature_min_inliers},
