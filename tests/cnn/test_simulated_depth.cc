@@ -80,5 +80,31 @@ TEST(SimulatedDepth, IsDeterministicPerSeedAndFrame) {
   EXPECT_THROW(SimulatedDepthNetwork{bad}, Error);
 }
 
+// The scene's error is the same for one world point from every view (unlike the frame's bias): a wall 3 m
+// away seen from two cameras 0.3 m apart, every other error off.
+TEST(SimulatedDepth, TheScenesErrorIsTheSameFromEveryView) {
+  SimulatedDepthSettings s;
+  s.blur_sigma_px = 0;
+  s.bias_amplitude = 0;
+  s.noise_relative = 0;
+  s.scene_bias_amplitude = 0.15;
+  const SimulatedDepthNetwork sim(s);
+  const camera::PinholeCamera cam(160, 120, 120, 120, 79.5, 59.5);
+  const cv::Mat wall(120, 160, CV_32FC1, cv::Scalar(3.0f));
+  const geometry::SE3 T_w_a, T_w_b(geometry::SO3(), Eigen::Vector3d(0.3, 0, 0));
+  EXPECT_THROW(sim.predict(wall, 0), Error) << "the scene's error needs the pose";
+  const cv::Mat a = sim.predict(wall, 0, &cam, &T_w_a).depth_m, b = sim.predict(wall, 1, &cam, &T_w_b).depth_m;
+  // Pixel x in b sees the world point that pixel x + 0.3 * fx / 3 = x + 12 sees in a.
+  double most = 0, spread = 0;
+  for (int y = 0; y < 120; y += 7)
+    for (int x = 0; x + 12 < 160; x += 5) {
+      most = std::max(most, std::abs(b.at<float>(y, x) - a.at<float>(y, x + 12)) / 3.0);
+      spread = std::max(spread, std::abs(a.at<float>(y, x) / 3.0 - 1.0));
+    }
+  EXPECT_LT(most, 1e-4);
+  EXPECT_GT(spread, 0.02) << "there is an error to compare";
+  EXPECT_LE(spread, 0.15 + 1e-6);
+}
+
 }  // namespace
 }  // namespace cnnslam::cnn

@@ -7,7 +7,9 @@
 
 #include <opencv2/core/mat.hpp>
 
+#include "cnnslam/camera/pinhole_camera.h"
 #include "cnnslam/cnn/depth_predictor.h"
+#include "cnnslam/geometry/se3.h"
 
 namespace cnnslam::cnn {
 
@@ -19,6 +21,11 @@ struct SimulatedDepthSettings {
   double bias_max_cycles = 1.5;   // highest frequency of the bias, in cycles across the image
   double noise_relative = 0.01;   // per-pixel Gaussian noise, standard deviation relative to the depth
   std::uint64_t seed = 1;
+  // A smooth multiplicative error fixed to the scene (sinusoids over world coordinates, from the seed alone),
+  // the same from every view, as a real network's errors are largely the same from nearby views; the bias
+  // above is drawn afresh for each frame. Needs the camera and the frame's ground-truth pose. 0: none.
+  double scene_bias_amplitude = 0;
+  double scene_bias_wavelength_m = 1.5;  // of its sinusoids, each 0.67 to 1.5 times this
 
   // Errors of the size a real network makes on real images (PyDNet on 7-Scenes: about 28% of pixels within
   // 10% even at its best per-frame scale): local scale errors of +-20%, blurrier borders, 3% pixel noise.
@@ -36,7 +43,9 @@ class SimulatedDepthNetwork {
   explicit SimulatedDepthNetwork(const SimulatedDepthSettings& settings = {});
   // `exact_depth_m` is CV_32FC1 metres (0 = invalid, stays invalid). The result is flagged metric (it claims
   // metres, with the configured scale error); raw holds the degraded depth as well.
-  DepthPrediction predict(const cv::Mat& exact_depth_m, int frame_id) const;
+  // With scene_bias_amplitude, `camera` (of the depth map) and `T_w_c` (the frame's true pose) are needed.
+  DepthPrediction predict(const cv::Mat& exact_depth_m, int frame_id, const camera::PinholeCamera* camera = nullptr,
+                          const geometry::SE3* T_w_c = nullptr) const;
   const SimulatedDepthSettings& settings() const { return settings_; }
 
  private:

@@ -18,7 +18,8 @@ KeyframeDepthSource::Prediction CnnDepthSource::predict(const data::Frame& raw,
       if (raw.depth_m.empty()) throw Error(raw.image_path + ": the simulated network needs the frame's exact depth");
       cv::Mat exact;
       to_processing.apply(raw.depth_m, exact, cv::INTER_NEAREST);
-      prediction = simulated_->predict(exact, raw.index);
+      const camera::PinholeCamera& cam = to_processing.output();
+      prediction = simulated_->predict(exact, raw.index, &cam, raw.T_w_c_gt ? &*raw.T_w_c_gt : nullptr);
     } else {
       cv::Mat bgr;
       to_processing.apply(raw.image_bgr, bgr);

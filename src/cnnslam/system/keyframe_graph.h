@@ -65,8 +65,8 @@ struct KeyframeGraphSettings {
   // two directions), never below half a pixel over the focal length; each bundle point's depth prior gets
   // its host key-frame's delta. Without a network depth (RGB-D) the constants stay. Off: the renders come
   // within 1.3 mm of their odometry on seeds 1-4 (0.0098 -> 0.0082 m mean), but the real variants lose
-  // (0.0640 -> 0.0696 m default, 0.0552 -> 0.0634 m --sequential): PyDNet makes the same error from nearby
-  // views, which two of its predictions cannot show (docs/robustness.md, twelfth session).
+  // (0.0640 -> 0.0696 m default, 0.0552 -> 0.0634 m --sequential): on real images the tracking edges'
+  // delta * b is too sure, for a reason the renders do not reproduce (docs/robustness.md, twelfth session).
   bool measured_depth_error = false;
   // The edge to a re-initialised key-frame's parent (its pose was a guess): translation, rotation (rad)
   // and log scale all this loose, unless the two key-frames' features give the rotation.

@@ -107,7 +107,7 @@ System::System(const camera::PinholeCamera& input_camera, SystemConfig config, S
     depth_source_ = std::make_unique<CnnDepthSource>(*network_, network_->card().name, cnn_settings);
   } else if (mode_ == "simulated") {
     spdlog::info("depth network: simulated (the dataset's depth degraded as a real network errs; not a network)");
-    simulated_ = std::make_unique<cnn::SimulatedDepthNetwork>(cnn::SimulatedDepthSettings::realistic());
+    simulated_ = std::make_unique<cnn::SimulatedDepthNetwork>(c.simulated_network);
     depth_source_ = std::make_unique<CnnDepthSource>(*simulated_, cnn_settings);
   } else {
     depth_source_ = std::make_unique<SensorDepthSource>();

@@ -81,6 +81,8 @@ struct SystemConfig {
   // feature_rotations is kept, elsewhere feature_rotations is off; with sensor depth the bundle window is 0.
   OdometrySettings odometry;
   CnnDepthSettings cnn_depth;
+  // The simulated network of --depth-source simulated (renders): errors of a real network's size.
+  cnn::SimulatedDepthSettings simulated_network = cnn::SimulatedDepthSettings::realistic();
   KeyframeGraphSettings graph_tuning;
   // The global model (its samples' spill folder is chosen by the system) and its mesh (map_mesh.ply).
   map::GlobalModelSettings global_model;

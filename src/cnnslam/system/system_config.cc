@@ -129,6 +129,11 @@ std::vector<std::pair<std::string, Field>> fields(SystemConfig& c) {
       {"refinement.stride", &o.refinement.stride},
       {"refinement.rebuild_every", &o.refinement.rebuild_every},
       // Monocular key-frame depth (system/cnn_depth_source.h).
+      {"simulated_network.blur_sigma_px", &c.simulated_network.blur_sigma_px},
+      {"simulated_network.bias_amplitude", &c.simulated_network.bias_amplitude},
+      {"simulated_network.noise_relative", &c.simulated_network.noise_relative},
+      {"simulated_network.scene_bias_amplitude", &c.simulated_network.scene_bias_amplitude},
+      {"simulated_network.scene_bias_wavelength_m", &c.simulated_network.scene_bias_wavelength_m},
       {"cnn_depth.first_relative_sigma", &c.cnn_depth.first_relative_sigma},
       {"cnn_depth.min_relative_sigma", &c.cnn_depth.min_relative_sigma},
       {"cnn_depth.sigma_p2", &c.cnn_depth.sigma_p2},
