@@ -41,6 +41,17 @@ TEST(SimulatedDepth, AppliesTheRequestedGlobalScale) {
   EXPECT_GT(p.depth_m.at<float>(60, 30), 0.0f);
 }
 
+TEST(SimulatedDepth, ARelativeOneIsFlaggedSoButPredictsTheSame) {
+  SimulatedDepthSettings s;
+  s.relative = true;
+  const cv::Mat gt = exactDepth();
+  const DepthPrediction rel = SimulatedDepthNetwork(s).predict(gt, 7);
+  const DepthPrediction met = SimulatedDepthNetwork(SimulatedDepthSettings{}).predict(gt, 7);
+  EXPECT_FALSE(rel.metric);
+  EXPECT_TRUE(met.metric);
+  EXPECT_EQ(cv::norm(rel.depth_m, met.depth_m, cv::NORM_INF), 0.0);
+}
+
 TEST(SimulatedDepth, BlursDepthBordersAndAddsSmoothBias) {
   SimulatedDepthSettings s;
   s.noise_relative = 0.0;

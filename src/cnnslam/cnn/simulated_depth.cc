@@ -110,7 +110,7 @@ DepthPrediction SimulatedDepthNetwork::predict(const cv::Mat& exact_depth_m, int
 
   std::normal_distribution<double> noise(0.0, s.noise_relative);
   DepthPrediction p;
-  p.metric = true;
+  p.metric = !s.relative;
   p.depth_m = cv::Mat(H, W, CV_32FC1, cv::Scalar(0));
   for (int y = 0; y < H; ++y) {
     const uchar* m = valid.ptr<uchar>(y);

@@ -26,6 +26,9 @@ struct SimulatedDepthSettings {
   // above is drawn afresh for each frame. Needs the camera and the frame's ground-truth pose. 0: none.
   double scene_bias_amplitude = 0;
   double scene_bias_wavelength_m = 1.5;  // of its sinusoids, each 0.67 to 1.5 times this
+  // Flagged relative instead of metric (its depth as it is, but the system fits a scale to every key-frame
+  // and optimises the map's scale, as with a relative network like PyDNet).
+  bool relative = false;
 
   // Errors of the size a real network makes on real images (PyDNet on 7-Scenes: about 28% of pixels within
   // 10% even at its best per-frame scale): local scale errors of +-20%, blurrier borders, 3% pixel noise.

@@ -114,7 +114,8 @@ System::System(const camera::PinholeCamera& input_camera, SystemConfig config, S
   }
   // Depth in metres: the sensor, a metric network, and the simulated one (the truth degraded); else the map
   // has a scale of its own that may drift.
-  metric_map_ = !monocular() || mode_ == "simulated" || (network_ && network_->card().isMetric());
+  metric_map_ = !monocular() || (mode_ == "simulated" && !c.simulated_network.relative) ||
+                (network_ && network_->card().isMetric());
   if (!c.semantic_model.empty()) {
     cnn::OnnxOptions seg_options;
     seg_options.threads = c.network_threads;

@@ -134,6 +134,7 @@ std::vector<std::pair<std::string, Field>> fields(SystemConfig& c) {
       {"simulated_network.noise_relative", &c.simulated_network.noise_relative},
       {"simulated_network.scene_bias_amplitude", &c.simulated_network.scene_bias_amplitude},
       {"simulated_network.scene_bias_wavelength_m", &c.simulated_network.scene_bias_wavelength_m},
+      {"simulated_network.relative", &c.simulated_network.relative},
       {"cnn_depth.first_relative_sigma", &c.cnn_depth.first_relative_sigma},
       {"cnn_depth.min_relative_sigma", &c.cnn_depth.min_relative_sigma},
       {"cnn_depth.sigma_p2", &c.cnn_depth.sigma_p2},
