@@ -47,11 +47,16 @@ publish::KeyframeReport report(const test::Orbit& orbit, const std::vector<geome
 }
 
 // Feeds the key-frames as the odometry reports them: made, one frame tracked at its pose, final; then
-// `after(i, frame)`, where given, before the next key-frame.
+// `after(i, frame)`, where given, before the next key-frame. `edit` changes each report first, where given.
 void feed(system::KeyframeGraph& graph, const test::Orbit& orbit, const std::vector<geometry::SE3>& poses,
-          const std::function<void(int, const publish::FrameReport&)>& after = {}) {
+          const std::function<void(int, const publish::FrameReport&)>& after = {},
+          const std::function<publish::KeyframeReport(publish::KeyframeReport)>& edit = {}) {
+  const auto made = [&](int i, bool final) {
+    publish::KeyframeReport r = report(orbit, poses, i, final);
+    return edit ? edit(std::move(r)) : r;
+  };
   for (int i = 0; i < static_cast<int>(poses.size()); ++i) {
-    graph.onKeyframe(report(orbit, poses, i, false));
+    graph.onKeyframe(made(i, false));
     publish::FrameReport f;
     f.index = i;
     f.timestamp_s = i;
@@ -59,7 +64,7 @@ void feed(system::KeyframeGraph& graph, const test::Orbit& orbit, const std::vec
     f.tracked = true;
     f.keyframe_id = i;
     graph.onFrame(f);
-    graph.onKeyframe(report(orbit, poses, i, true));
+    graph.onKeyframe(made(i, true));
     if (after) after(i, f);
   }
   graph.finish();
@@ -312,14 +317,15 @@ TEST(KeyframeGraph, WithMeasuredInformationAnExactOdometryStaysWhereItIs) {
 // depth) sets its edges' sigmas. An exact odometry on a depth 2% off is held where it is; on a depth 30% off
 // the edges are loose enough for the bundle to remove most of a drift.
 TEST(KeyframeGraph, WithMeasuredDepthErrorTheEdgesFollowTheDepthsAccuracy) {
-  const auto with_noise = [](const publish::KeyframeReport& r, double sigma) {
-    publish::KeyframeReport n = r;
-    cv::Mat noise(r.depth_m.size(), CV_32F);
-    cv::RNG rng(static_cast<std::uint64_t>(r.id) + 1);
-    rng.fill(noise, cv::RNG::NORMAL, 0.0, sigma);
-    cv::exp(noise, noise);
-    n.network_depth_m = r.depth_m.mul(noise);
-    return n;
+  const auto with_noise = [](double sigma) {
+    return [sigma](publish::KeyframeReport r) {
+      cv::Mat noise(r.depth_m.size(), CV_32F);
+      cv::RNG rng(static_cast<std::uint64_t>(r.id) + 1);
+      rng.fill(noise, cv::RNG::NORMAL, 0.0, sigma);
+      cv::exp(noise, noise);
+      r.network_depth_m = r.depth_m.mul(noise);
+      return r;
+    };
   };
   const auto run = [&](const std::vector<geometry::SE3>& odometry, double sigma, bool measured,
                        std::vector<double>* errors) {
@@ -328,18 +334,7 @@ TEST(KeyframeGraph, WithMeasuredDepthErrorTheEdgesFollowTheDepthsAccuracy) {
     settings.feature_rotations = false;
     settings.measured_depth_error = measured;
     system::KeyframeGraph graph(orbit().camera, 4, tracking::TrackerSettings{}, tracking::SelectionSettings{}, settings);
-    for (int i = 0; i < static_cast<int>(odometry.size()); ++i) {
-      graph.onKeyframe(with_noise(report(orbit(), odometry, i, false), sigma));
-      publish::FrameReport f;
-      f.index = i;
-      f.timestamp_s = i;
-      f.T_w_c = odometry[static_cast<std::size_t>(i)];
-      f.tracked = true;
-      f.keyframe_id = i;
-      graph.onFrame(f);
-      graph.onKeyframe(with_noise(report(orbit(), odometry, i, true), sigma));
-    }
-    graph.finish();
+    feed(graph, orbit(), odometry, {}, with_noise(sigma));
     if (errors) *errors = graph.stats().depth_errors;
     double worst_deg = 0;
     for (const auto& [id, S] : graph.keyframePoses())

@@ -265,34 +265,14 @@ void KeyframeGraph::dropOldPyramids() {
     }
 }
 
-double KeyframeGraph::depthRatio(const Node& a, const Node& b, const geometry::SE3& T_b_a) const {
+std::vector<std::pair<float, float>> KeyframeGraph::depthsSeenIn(const Node& a, const cv::Mat& depth_b,
+                                                                 const geometry::SE3& T_b_a) const {
+  std::vector<std::pair<float, float>> out;
+  if (depth_b.empty() || depth_b.type() != CV_32FC1) return out;
   const tracking::LevelPoints& pts = a.reference.level(0);
   const Eigen::Matrix3f R = T_b_a.rotationMatrix().cast<float>();
   const Eigen::Vector3f t = T_b_a.translation().cast<float>();
-  std::vector<float> ratios;
-  ratios.reserve(pts.size());
-  for (const Eigen::Vector3f& p : pts.p_ref) {
-    const Eigen::Vector3f pc = R * p + t;
-    if (pc.z() <= 1e-3f) continue;
-    const Eigen::Vector2d uv = camera_.project(pc.cast<double>());
-    const int x = static_cast<int>(std::lround(uv.x())), y = static_cast<int>(std::lround(uv.y()));
-    if (x < 0 || y < 0 || x >= b.depth_m.cols || y >= b.depth_m.rows) continue;
-    const float z = b.depth_m.at<float>(y, x);
-    if (z > 0 && std::isfinite(z)) ratios.push_back(z / pc.z());
-  }
-  if (ratios.size() < 50) return 0.0;
-  auto mid = ratios.begin() + static_cast<long>(ratios.size() / 2);
-  std::nth_element(ratios.begin(), mid, ratios.end());
-  return *mid;
-}
-
-double KeyframeGraph::depthDisagreement(const Node& a, const cv::Mat& depth_b, const geometry::SE3& T_b_a) const {
-  if (depth_b.empty() || depth_b.type() != CV_32FC1) return 0.0;
-  const tracking::LevelPoints& pts = a.reference.level(0);
-  const Eigen::Matrix3f R = T_b_a.rotationMatrix().cast<float>();
-  const Eigen::Vector3f t = T_b_a.translation().cast<float>();
-  std::vector<float> logs;
-  logs.reserve(pts.size());
+  out.reserve(pts.size());
   for (const Eigen::Vector3f& p : pts.p_ref) {
     const Eigen::Vector3f pc = R * p + t;
     if (pc.z() <= 1e-3f) continue;
@@ -300,8 +280,23 @@ double KeyframeGraph::depthDisagreement(const Node& a, const cv::Mat& depth_b, c
     const int x = static_cast<int>(std::lround(uv.x())), y = static_cast<int>(std::lround(uv.y()));
     if (x < 0 || y < 0 || x >= depth_b.cols || y >= depth_b.rows) continue;
     const float z = depth_b.at<float>(y, x);
-    if (z > 0 && std::isfinite(z)) logs.push_back(std::log(z / pc.z()));
+    if (z > 0 && std::isfinite(z)) out.push_back({z, pc.z()});
   }
+  return out;
+}
+
+double KeyframeGraph::depthRatio(const Node& a, const Node& b, const geometry::SE3& T_b_a) const {
+  std::vector<float> ratios;
+  for (const auto& [z_b, z_a] : depthsSeenIn(a, b.depth_m, T_b_a)) ratios.push_back(z_b / z_a);
+  if (ratios.size() < 50) return 0.0;
+  auto mid = ratios.begin() + static_cast<long>(ratios.size() / 2);
+  std::nth_element(ratios.begin(), mid, ratios.end());
+  return *mid;
+}
+
+double KeyframeGraph::depthDisagreement(const Node& a, const cv::Mat& depth_b, const geometry::SE3& T_b_a) const {
+  std::vector<float> logs;
+  for (const auto& [z_b, z_a] : depthsSeenIn(a, depth_b, T_b_a)) logs.push_back(std::log(z_b / z_a));
   if (logs.size() < 50) return 0.0;
   auto mid = logs.begin() + static_cast<long>(logs.size() / 2);
   std::nth_element(logs.begin(), mid, logs.end());

@@ -226,6 +226,9 @@ class KeyframeGraph : public publish::OutputSink {
   // Drops the pyramids of all but the kKeptPyramids newest nodes (memory stays bounded by them).
   void dropOldPyramids();
   static constexpr int kKeptPyramids = 8;
+  // (b's depth there, a's point's depth seen from b) for a's reference points that land on b's depth map.
+  std::vector<std::pair<float, float>> depthsSeenIn(const Node& a, const cv::Mat& depth_b,
+                                                    const geometry::SE3& T_b_a) const;
   // Median of (b's depth) / (a's point depth seen from b) over a's reference points: b's depth units per a's.
   double depthRatio(const Node& a, const Node& b, const geometry::SE3& T_b_a) const;
   // 1.4826 MAD of log(depth_b / a's point depth seen from b) over a's reference points (0: too few seen).
