@@ -45,7 +45,7 @@ class SimulatedDepthNetwork {
  public:
   explicit SimulatedDepthNetwork(const SimulatedDepthSettings& settings = {});
   // `exact_depth_m` is CV_32FC1 metres (0 = invalid, stays invalid). The result is flagged metric (it claims
-  // metres, with the configured scale error); raw holds the degraded depth as well.
+  // metres, with the configured scale error) unless `relative`; raw holds the degraded depth as well.
   // With scene_bias_amplitude, `camera` (of the depth map) and `T_w_c` (the frame's true pose) are needed.
   DepthPrediction predict(const cv::Mat& exact_depth_m, int frame_id, const camera::PinholeCamera* camera = nullptr,
                           const geometry::SE3* T_w_c = nullptr) const;
