@@ -341,13 +341,16 @@ TEST(KeyframeGraph, WithMeasuredDepthErrorTheEdgesFollowTheDepthsAccuracy) {
       worst_deg = std::max(worst_deg, angleDeg(S.so3() * orbit().views[static_cast<std::size_t>(id)].T_w_c.so3().inverse()));
     return worst_deg;
   };
+  const auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
   const std::vector<geometry::SE3> exact = driftedPoses(orbit(), 0.0);
   std::vector<double> errors;
   const double constants_deg = run(exact, 0.02, false, nullptr);
   const double measured_deg = run(exact, 0.02, true, &errors);
   ASSERT_GE(errors.size(), 25u);
-  std::nth_element(errors.begin(), errors.begin() + static_cast<long>(errors.size() / 2), errors.end());
-  const double median_error = errors[errors.size() / 2];
+  const double median_error = median(errors);
   std::printf("depth 2%% off: measured %.4f; exact odometry pulled %.3f deg with the constants, %.3f measured\n",
               median_error, constants_deg, measured_deg);
   EXPECT_NEAR(median_error, 0.02, 0.01);
@@ -359,10 +362,8 @@ TEST(KeyframeGraph, WithMeasuredDepthErrorTheEdgesFollowTheDepthsAccuracy) {
   double before_deg = 0;
   for (std::size_t i = 0; i < drifted.size(); ++i)
     before_deg = std::max(before_deg, angleDeg(drifted[i].so3() * orbit().views[i].T_w_c.so3().inverse()));
-  std::nth_element(errors.begin(), errors.begin() + static_cast<long>(errors.size() / 2), errors.end());
-  std::printf("depth 30%% off: measured %.3f; drift %.1f deg -> %.1f deg\n", errors[errors.size() / 2], before_deg,
-              drifted_deg);
-  EXPECT_NEAR(errors[errors.size() / 2], 0.3, 0.1);
+  std::printf("depth 30%% off: measured %.3f; drift %.1f deg -> %.1f deg\n", median(errors), before_deg, drifted_deg);
+  EXPECT_NEAR(median(errors), 0.3, 0.1);
   EXPECT_LT(drifted_deg, 0.3 * before_deg);
 }
 

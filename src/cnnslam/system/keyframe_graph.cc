@@ -73,6 +73,17 @@ std::optional<Matrix6> edgeInformation(const Matrix6& tracker_information, const
   return I;
 }
 
+// The robust spread of log depth ratios about their median: 1.4826 MAD, a normal distribution's sigma.
+// Reorders `logs`; not empty.
+double logSpread(std::vector<float>& logs) {
+  auto mid = logs.begin() + static_cast<long>(logs.size() / 2);
+  std::nth_element(logs.begin(), mid, logs.end());
+  const float median = *mid;
+  for (float& x : logs) x = std::abs(x - median);
+  std::nth_element(logs.begin(), mid, logs.end());
+  return 1.4826 * *mid;
+}
+
 // A key-frame's relative depth error, measured where the bundle adjustment triangulated its features: the
 // spread (MAD) of log(depth map / bundle) about its median (the bundle's scale is its own); -1 with too few.
 double depthError(const std::map<int, std::pair<float, float>>& bundle_depths) {
@@ -81,12 +92,7 @@ double depthError(const std::map<int, std::pair<float, float>>& bundle_depths) {
   for (const auto& [feature, d] : bundle_depths)
     if (d.first > 0 && d.second > 0) v.push_back(std::log(d.first / d.second));
   if (v.size() < 30) return -1;
-  auto mid = v.begin() + static_cast<long>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  const float median = *mid;
-  for (float& x : v) x = std::abs(x - median);
-  std::nth_element(v.begin(), mid, v.end());
-  return 1.4826 * *mid;
+  return logSpread(v);
 }
 
 // The inverse of a covariance, where it is one.
@@ -298,12 +304,7 @@ double KeyframeGraph::depthDisagreement(const Node& a, const cv::Mat& depth_b, c
   std::vector<float> logs;
   for (const auto& [z_b, z_a] : depthsSeenIn(a, depth_b, T_b_a)) logs.push_back(std::log(z_b / z_a));
   if (logs.size() < 50) return 0.0;
-  auto mid = logs.begin() + static_cast<long>(logs.size() / 2);
-  std::nth_element(logs.begin(), mid, logs.end());
-  const float median = *mid;
-  for (float& l : logs) l = std::abs(l - median);
-  std::nth_element(logs.begin(), mid, logs.end());
-  return 1.4826 * static_cast<double>(*mid);
+  return logSpread(logs);
 }
 
 double KeyframeGraph::alignmentSigma(const Node& ref, const geometry::SE3& T_ref_cur) const {

@@ -128,13 +128,14 @@ std::vector<std::pair<std::string, Field>> fields(SystemConfig& c) {
       {"recovery.reinit_after_frames", &o.recovery.reinit_after_frames},
       {"refinement.stride", &o.refinement.stride},
       {"refinement.rebuild_every", &o.refinement.rebuild_every},
-      // Monocular key-frame depth (system/cnn_depth_source.h).
+      // The simulated network of --depth-source simulated (cnn/simulated_depth.h).
       {"simulated_network.blur_sigma_px", &c.simulated_network.blur_sigma_px},
       {"simulated_network.bias_amplitude", &c.simulated_network.bias_amplitude},
       {"simulated_network.noise_relative", &c.simulated_network.noise_relative},
       {"simulated_network.scene_bias_amplitude", &c.simulated_network.scene_bias_amplitude},
       {"simulated_network.scene_bias_wavelength_m", &c.simulated_network.scene_bias_wavelength_m},
       {"simulated_network.relative", &c.simulated_network.relative},
+      // Monocular key-frame depth (system/cnn_depth_source.h).
       {"cnn_depth.first_relative_sigma", &c.cnn_depth.first_relative_sigma},
       {"cnn_depth.min_relative_sigma", &c.cnn_depth.min_relative_sigma},
       {"cnn_depth.sigma_p2", &c.cnn_depth.sigma_p2},
