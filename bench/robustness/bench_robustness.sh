@@ -5,8 +5,9 @@
 #   REAL_FLAGS="--model models/pydnet-matterport.yaml" bash ...   (more `run` options for the real variants)
 #   RUN_FLAGS="--config my.yaml" bash ...                          (more `run` options for every row)
 #   DEPTH_SOURCE=sensor bash ...      (every row with that depth source: the RGB-D mode on the same variants)
-#   MORE_RENDERS=1 bash ...           (also renders of seeds 6-12, hand-held, summarised apart as "unseen":
-#                                      scenes none of the defaults were judged on)
+#   MORE_RENDERS=1 bash ...           (also renders of seeds 6-12, hand-held, and seed 2 run with a focal length
+#                                      10% off, summarised apart as "unseen": what none of the defaults were
+#                                      judged on)
 # Variants of the 7-Scenes frames in ../shared (bench/robustness/make_variant, renumbered from 0): strides 1-3;
 # 200-frame excerpts from offsets 0-400; the first frame duplicated; 10% of frames dropped (seed 1); reversed;
 # gain x1.5 from mid-sequence; and, summarised apart as "harder", stride 4, the lens covered for 1 s (30
@@ -117,20 +118,28 @@ rendered=(
   "render seed 5 pure rotation|--seed 5 --motion rotation"
   "render seed 3 texture-poor|--seed 3 --textured 0.2"
 )
-render_rows() {  # kind, specs...
-  local kind=$1 spec label args; shift
+render_rows() {  # kind, specs ("label|synth args", or "label|synth args|focal factor" for a wrong calibration)
+  local kind=$1 spec label args focal flags; shift
   for spec in "$@"; do
-    label=${spec%%|*}; args=${spec#*|}
+    label=${spec%%|*}; args=${spec#*|}; focal=1; flags=""
+    if [[ "$args" == *"|"* ]]; then focal=${args#*|}; args=${args%%|*}; fi
     wanted "$label" || continue
     rm -rf "$work/syn"
     "$cli" synth --quiet --frames 200 --width 320 --height 240 $args --out "$work/syn" > /dev/null
-    for mode in $modes; do run_one "$mode" "$label" "$kind" "$work/syn" "${DEPTH_SOURCE:-simulated}"; done
+    if [ "$focal" != 1 ]; then  # the camera file a user with a miscalibrated camera would give
+      awk -v k="$focal" '$1 == "fx:" || $1 == "fy:" { $2 = $2 * k } { print }' "$work/syn/camera.yaml" > "$work/calib.yaml"
+      flags="--calib $work/calib.yaml"
+    fi
+    for mode in $modes; do run_one "$mode" "$label" "$kind" "$work/syn" "${DEPTH_SOURCE:-simulated}" "$flags"; done
   done
 }
 render_rows rendered "${rendered[@]}"
 if [ -n "${MORE_RENDERS:-}" ]; then
   unseen=()
   for seed in 6 7 8 9 10 11 12; do unseen+=("render seed $seed handheld|--seed $seed"); done
+  # A calibration 10% off (the focal length given to `run`; the render's is exact): the real 7-Scenes
+  # odometry turns about 11% less than its ground truth, as these do with a focal length 10% too long.
+  unseen+=("render seed 2, focal 10% short|--seed 2|0.9" "render seed 2, focal 10% long|--seed 2|1.1")
   render_rows unseen "${unseen[@]}"
 fi
 

@@ -68,6 +68,30 @@ TEST(Rpe, ConstantPerFrameDriftIsRecovered) {
               drift_t.norm(), 1e-12);
 }
 
+TEST(Rpe, RotationScaleIsHowMuchTheEstimateTurnsPerDegreeOfTheGroundTruth) {
+  const auto gt = makeLoop(90);
+  EXPECT_NEAR(computeRpe(gt, gt, {5, DeltaUnit::Frames}).rotation_scale, 1.0, 1e-12);
+  // Every step's rotation 0.9 of the ground truth's (what a focal length 10% too long does to a rotating
+  // camera), its translation kept.
+  data::Trajectory est = gt;
+  for (std::size_t i = 1; i < gt.size(); ++i) {
+    geometry::SE3 step = gt[i - 1].T_w_c.inverse() * gt[i].T_w_c;
+    step.so3() = geometry::SO3::exp(0.9 * step.so3().log());
+    est[i].T_w_c = est[i - 1].T_w_c * step;
+  }
+  const RpeResult r = computeRpe(gt, est, {1, DeltaUnit::Frames});
+  EXPECT_NEAR(r.rotation_scale, 0.9, 1e-9);
+  EXPECT_NEAR(r.toJson(false)["rotation_scale"].get<double>(), 0.9, 1e-9);
+  // Over longer pairs too, while the turns add up about one axis.
+  EXPECT_NEAR(computeRpe(gt, est, {10, DeltaUnit::Frames}).rotation_scale, 0.9, 0.01);
+  // A ground truth that does not turn has no rotation scale (and no NaN in the JSON).
+  data::Trajectory straight = gt;
+  for (auto& p : straight) p.T_w_c.so3() = geometry::SO3();
+  const RpeResult s = computeRpe(straight, straight, {1, DeltaUnit::Frames});
+  EXPECT_TRUE(std::isnan(s.rotation_scale));
+  EXPECT_FALSE(s.toJson(false).contains("rotation_scale"));
+}
+
 TEST(Rpe, PairingFollowsTheScript) {
   const auto gt = makeLoop(10);
   // Frames: j = i + delta, and the script drops the pair ending on the last pose.

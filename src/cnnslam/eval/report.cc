@@ -1,6 +1,7 @@
 #include "cnnslam/eval/report.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 namespace cnnslam::eval {
@@ -41,6 +42,9 @@ std::string formatRpeTable(const RpeResult& r) {
   const ErrorStats& a = r.rot_deg;
   out += line("%-11s %10.6f %10.6f %10.6f %10.6f %10.6f %10.6f\n", "rot [deg]", a.rmse, a.mean, a.median, a.stddev,
               a.min, a.max);
+  if (std::isfinite(r.rotation_scale))
+    out += line("rotation scale %.4f (degrees the estimate turns per degree of the ground truth; 1 for a right camera "
+                "model, far from 1: check the focal length)\n", r.rotation_scale);
   return out;
 }
 

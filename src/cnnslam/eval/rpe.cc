@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <numbers>
 
@@ -36,6 +37,7 @@ nlohmann::json RpeResult::toJson(bool per_pair) const {
                       {"num_pairs", pairs.size()},
                       {"trans_m", trans_m.toJson()},
                       {"rot_deg", rot_deg.toJson()}};
+  if (std::isfinite(rotation_scale)) j["rotation_scale"] = rotation_scale;
   if (per_pair) {
     nlohmann::json list = nlohmann::json::array();
     for (const RpePair& p : pairs)
@@ -93,6 +95,7 @@ RpeResult computeRpe(const data::Trajectory& gt, const data::Trajectory& est, co
   r.num_gt_poses = gt.size();
   r.num_est_poses = est.size();
   std::vector<double> trans, rot;
+  double turn_cross = 0, turn_gt = 0;  // sums of log(R_est) . log(R_gt) and |log(R_gt)|^2
   // In frames, a delta longer than the trajectory pairs nothing (and must not reach the cast: undefined).
   const std::size_t frames_apart =
       options.delta >= static_cast<double>(n) ? n : static_cast<std::size_t>(options.delta);
@@ -119,6 +122,9 @@ RpeResult computeRpe(const data::Trajectory& gt, const data::Trajectory& est, co
     r.pairs.push_back(p);
     trans.push_back(p.trans_error_m);
     rot.push_back(p.rot_error_deg);
+    const Eigen::Vector3d w_gt = dQ.so3().log(), w_est = dP.so3().log();
+    turn_cross += w_est.dot(w_gt);
+    turn_gt += w_gt.squaredNorm();
   }
   if (r.pairs.empty())
     throw Error(est_name, "no pose pair " + std::to_string(options.delta) + " " + toString(options.unit) +
@@ -126,6 +132,7 @@ RpeResult computeRpe(const data::Trajectory& gt, const data::Trajectory& est, co
                               " (do the timestamps overlap? is delta shorter than the trajectory?)");
   r.trans_m = computeErrorStats(trans);
   r.rot_deg = computeErrorStats(rot);
+  r.rotation_scale = turn_gt > 0 ? turn_cross / turn_gt : std::numeric_limits<double>::quiet_NaN();
   return r;
 }
 

@@ -52,6 +52,11 @@ struct RpeResult {
   std::size_t num_est_poses = 0;
   ErrorStats trans_m;
   ErrorStats rot_deg;
+  // How much the estimate turns per unit the ground truth turns: the least-squares k of log(R_est) ~ k
+  // log(R_gt) over the pairs' relative rotations (each in its own first camera's frame). 1 for a right
+  // camera model; a focal length 10% too long gives about 0.91 (a pure rotation's flow is f * angle).
+  // NaN when the ground truth does not turn.
+  double rotation_scale = 0.0;
   std::vector<RpePair> pairs;
 
   nlohmann::json toJson(bool per_pair = true) const;
