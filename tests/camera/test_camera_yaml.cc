@@ -67,3 +67,14 @@ TEST(CameraYaml, BadFilesNameTheFileAndTheProblem) {
   expectError("neg.yaml", "width: 640\nheight: 480\nfx: -5\nfy: 1\ncx: 1\ncy: 1\n", "positive");
   expectError("dist.yaml", "width: 640\nheight: 480\nfx: 5\nfy: 5\ncx: 1\ncy: 1\ndistortion: [1, 2]\n", "distortion");
 }
+
+// The camera files under examples/ load as their comments say.
+TEST(CameraYaml, TheExampleSevenScenesColourCameraLoads) {
+  const PinholeCamera cam = loadCameraYaml(std::string(CNNSLAM_EXAMPLES_DIR) + "/7scenes_colour_camera.yaml");
+  EXPECT_EQ(cam.width(), 640);
+  EXPECT_EQ(cam.height(), 480);
+  EXPECT_DOUBLE_EQ(cam.fx(), 525.0);
+  EXPECT_DOUBLE_EQ(cam.fy(), 525.0);
+  EXPECT_DOUBLE_EQ(cam.cx(), 320.0);
+  EXPECT_DOUBLE_EQ(cam.cy(), 240.0);
+}
