@@ -137,8 +137,8 @@ render_rows rendered "${rendered[@]}"
 if [ -n "${MORE_RENDERS:-}" ]; then
   unseen=()
   for seed in 6 7 8 9 10 11 12; do unseen+=("render seed $seed handheld|--seed $seed"); done
-  # A calibration 10% off (the focal length given to `run`; the render's is exact): the real 7-Scenes
-  # odometry turns about 11% less than its ground truth, as these do with a focal length 10% too long.
+  # A calibration 10% off (the focal length given to `run`; the render's is exact). The real 7-Scenes
+  # odometry turns 12% less than its ground truth; with a focal length 10% too long a render's turns 5-8% less.
   unseen+=("render seed 2, focal 10% short|--seed 2|0.9" "render seed 2, focal 10% long|--seed 2|1.1")
   render_rows unseen "${unseen[@]}"
 fi

@@ -54,7 +54,8 @@ struct RpeResult {
   ErrorStats rot_deg;
   // How much the estimate turns per unit the ground truth turns: the least-squares k of log(R_est) ~ k
   // log(R_gt) over the pairs' relative rotations (each in its own first camera's frame). 1 for a right
-  // camera model; a focal length 10% too long gives about 0.91 (a pure rotation's flow is f * angle).
+  // camera model; a focal length 10% too long gives 0.91 for pure rotations (a rotation's flow is f times
+  // its angle), 0.92-0.95 on the hand-held renders.
   // NaN when the ground truth does not turn.
   double rotation_scale = 0.0;
   std::vector<RpePair> pairs;
