@@ -5,9 +5,9 @@
 #   REAL_FLAGS="--model models/pydnet-matterport.yaml" bash ...   (more `run` options for the real variants)
 #   RUN_FLAGS="--config my.yaml" bash ...                          (more `run` options for every row)
 #   DEPTH_SOURCE=sensor bash ...      (every row with that depth source: the RGB-D mode on the same variants)
-#   MORE_RENDERS=1 bash ...           (also renders of seeds 6-12, hand-held, and seed 2 run with a focal length
-#                                      10% off, summarised apart as "unseen": what none of the defaults were
-#                                      judged on)
+#   MORE_RENDERS=1 bash ...           (also renders of seeds 6-12, hand-held, summarised apart as "unseen":
+#                                      scenes none of the defaults were judged on; and seed 2 run with a focal
+#                                      length 10% short and long, summarised as "miscalibrated")
 # Variants of the 7-Scenes frames in ../shared (bench/robustness/make_variant, renumbered from 0): strides 1-3;
 # 200-frame excerpts from offsets 0-400; the first frame duplicated; 10% of frames dropped (seed 1); reversed;
 # gain x1.5 from mid-sequence; and, summarised apart as "harder", stride 4, the lens covered for 1 s (30
@@ -127,7 +127,10 @@ render_rows() {  # kind, specs ("label|synth args", or "label|synth args|focal f
     rm -rf "$work/syn"
     "$cli" synth --quiet --frames 200 --width 320 --height 240 $args --out "$work/syn" > /dev/null
     if [ "$focal" != 1 ]; then  # the camera file a user with a miscalibrated camera would give
-      awk -v k="$focal" '$1 == "fx:" || $1 == "fy:" { $2 = $2 * k } { print }' "$work/syn/camera.yaml" > "$work/calib.yaml"
+      if ! awk -v k="$focal" '$1 == "fx:" || $1 == "fy:" { $2 = $2 * k; n++ } { print } END { exit (n != 2) }' \
+        "$work/syn/camera.yaml" > "$work/calib.yaml"; then
+        echo "bench_robustness: no fx and fy lines in the render's camera.yaml" >&2; exit 1
+      fi
       flags="--calib $work/calib.yaml"
     fi
     for mode in $modes; do run_one "$mode" "$label" "$kind" "$work/syn" "${DEPTH_SOURCE:-simulated}" "$flags"; done
@@ -139,8 +142,8 @@ if [ -n "${MORE_RENDERS:-}" ]; then
   for seed in 6 7 8 9 10 11 12; do unseen+=("render seed $seed handheld|--seed $seed"); done
   # A calibration 10% off (the focal length given to `run`; the render's is exact). The real 7-Scenes
   # odometry turns 12% less than its ground truth; with a focal length 10% too long a render's turns 5-8% less.
-  unseen+=("render seed 2, focal 10% short|--seed 2|0.9" "render seed 2, focal 10% long|--seed 2|1.1")
   render_rows unseen "${unseen[@]}"
+  render_rows miscalibrated "render seed 2, focal 10% short|--seed 2|0.9" "render seed 2, focal 10% long|--seed 2|1.1"
 fi
 
 python3 - "$table" <<'PY'
@@ -156,7 +159,7 @@ hdr = f"{'mode':<10} {'variant':<30} " + " ".join(f"{c:>11}" for c in cols) + " 
 print(hdr)
 print("-" * len(hdr))
 for mode in dict.fromkeys(r[0] for r in rows):
-    for kind in ("real", "harder", "rendered", "unseen"):
+    for kind in ("real", "harder", "rendered", "unseen", "miscalibrated"):
         sel = [r for r in rows if r[0] == mode and r[1] == kind]
         if not sel: continue
         for r in sel:

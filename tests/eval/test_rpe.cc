@@ -84,6 +84,18 @@ TEST(Rpe, RotationScaleIsHowMuchTheEstimateTurnsPerDegreeOfTheGroundTruth) {
   EXPECT_NEAR(r.toJson(false)["rotation_scale"].get<double>(), 0.9, 1e-9);
   // Over longer pairs too, while the turns add up about one axis.
   EXPECT_NEAR(computeRpe(gt, est, {10, DeltaUnit::Frames}).rotation_scale, 0.9, 0.01);
+  // A scale, not a ratio of angles: an estimate turning the other way is -1, whatever its angles' sizes.
+  data::Trajectory back = gt;
+  for (std::size_t i = 1; i < gt.size(); ++i) {
+    geometry::SE3 step = gt[i - 1].T_w_c.inverse() * gt[i].T_w_c;
+    step.so3() = step.so3().inverse();
+    back[i].T_w_c = back[i - 1].T_w_c * step;
+  }
+  EXPECT_NEAR(computeRpe(gt, back, {1, DeltaUnit::Frames}).rotation_scale, -1.0, 1e-9);
+  // The world's frame does not matter: a rigidly moved copy turns as much.
+  const auto moved = transformed(gt, Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitX())),
+                                 Eigen::Vector3d(1, 2, 3));
+  EXPECT_NEAR(computeRpe(gt, moved, {3, DeltaUnit::Frames}).rotation_scale, 1.0, 1e-9);
   // A ground truth that does not turn has no rotation scale (and no NaN in the JSON).
   data::Trajectory straight = gt;
   for (auto& p : straight) p.T_w_c.so3() = geometry::SO3();

@@ -11,6 +11,7 @@
 // 10000 by default).
 #include <Eigen/Core>
 #include <cstddef>
+#include <limits>
 #include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <vector>
@@ -57,7 +58,7 @@ struct RpeResult {
   // camera model; a focal length 10% too long gives 0.91 for pure rotations (a rotation's flow is f times
   // its angle), 0.92-0.95 on the hand-held renders.
   // NaN when the ground truth does not turn.
-  double rotation_scale = 0.0;
+  double rotation_scale = std::numeric_limits<double>::quiet_NaN();
   std::vector<RpePair> pairs;
 
   nlohmann::json toJson(bool per_pair = true) const;
