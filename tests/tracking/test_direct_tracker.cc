@@ -411,3 +411,83 @@ TEST_F(TrackerTest, TheSensorsDepthTracksWhereTheImagesHaveNoTexture) {
   // Measured: 0.3 m off, and the photometric tests still call it good (the noise matches noise).
   EXPECT_GT(transErr(p.T_cur_ref, truth), 0.01) << "the test needs images that say nothing about the pose";
 }
+
+// A block crossing the view (a person walking past): the key-frame's points it covers stay outliers, are left
+// out of the estimate after occlusion_frames tracked frames, and come back once it has gone. A mask over most of the image is
+// not used: then it is the pose that is in doubt.
+TEST_F(TrackerTest, PointsThatStayOutliersAreLeftOutUntilTheyFitAgain) {
+  tracking::TrackerSettings settings;
+  settings.occlusion_frames = 2;
+  tracking::DirectTracker masking(settings);
+  tracking::OcclusionMask mask;
+  const cv::Rect block(40, 30, 110, 180);  // in the current image, about a third of it
+  // The share of the key-frame's level-0 points the block covers, and of the others, that are masked.
+  const auto masked_shares = [&](const SE3& truth) {
+    const tracking::LevelPoints& pts = reference_.level(0);
+    const tracking::LevelIntrinsics K = tracking::levelIntrinsics(kCam, 0);
+    int covered = 0, covered_masked = 0, other = 0, other_masked = 0;
+    for (size_t i = 0; i < pts.size(); ++i) {
+      const Eigen::Vector3d p = truth * pts.p_ref[i].cast<double>();
+      const double u = K.fx * p.x() / p.z() + K.cx, v = K.fy * p.y() / p.z() + K.cy;
+      const bool in_block = block.contains(cv::Point(static_cast<int>(u), static_cast<int>(v)));
+      const bool m = mask.masks(0, pts.uv[i], settings.occlusion_frames);
+      (in_block ? covered : other) += 1;
+      (in_block ? covered_masked : other_masked) += m;
+    }
+    EXPECT_GT(covered, 100) << "the test needs the block over textured points";
+    return std::pair<double, double>(double(covered_masked) / covered, double(other_masked) / other);
+  };
+  SE3 truth;
+  double rms_plain = 0, rms_masked = 0, err_plain = 0, err_masked = 0;
+  for (const double t_s : {2.02, 2.04, 2.06}) {
+    View cur = renderView(*scene_, motion_->poseAt(t_s));
+    cur.gray(block).setTo(20);
+    cur_pyr_->build(cur.gray);
+    truth = cur.T_w_c.inverse() * ref_view_.T_w_c;
+    const auto plain = tracker_.track(reference_, *cur_pyr_, SE3());
+    const auto r = masking.track(reference_, *cur_pyr_, SE3(), 0, 0, 0, 0, false, &mask);
+    ASSERT_TRUE(r.ok) << r.failure;
+    ASSERT_TRUE(plain.ok) << plain.failure;
+    rms_plain = plain.residual_rms;
+    rms_masked = r.residual_rms;
+    err_plain = transErr(plain.T_cur_ref, truth);
+    err_masked = transErr(r.T_cur_ref, truth);
+    masking.updateOcclusion(reference_, *cur_pyr_, r, mask);
+  }
+  // After two updates the third frame was tracked without the block's points.
+  const auto [covered_share, other_share] = masked_shares(truth);
+  EXPECT_GT(covered_share, 0.6);  // not all: the block is as dark as some of the texture it covers
+  EXPECT_LT(other_share, 0.05);
+  // The estimate without them is closer (0.6 against 0.8 mm when written), and the quality figures still
+  // count them (left out of the rms as well, it would halve).
+  EXPECT_LT(err_masked, err_plain);
+  EXPECT_LT(err_masked, 0.002);
+  EXPECT_NEAR(rms_masked, rms_plain, 0.1 * rms_plain);
+
+  // The block has gone: one tracked frame brings its points back.
+  {
+    const View cur = renderView(*scene_, motion_->poseAt(2.08));
+    cur_pyr_->build(cur.gray);
+    const auto r = masking.track(reference_, *cur_pyr_, SE3(), 0, 0, 0, 0, false, &mask);
+    ASSERT_TRUE(r.ok) << r.failure;
+    masking.updateOcclusion(reference_, *cur_pyr_, r, mask);
+    truth = cur.T_w_c.inverse() * ref_view_.T_w_c;
+    const auto [covered_after, other_after] = masked_shares(truth);
+    EXPECT_LT(covered_after, 0.05);
+    EXPECT_LT(other_after, 0.05);
+  }
+
+  // Most of the image covered twice: the mask would drop more than half the points, so it is not used.
+  tracking::OcclusionMask big;
+  const cv::Rect most(0, 0, 250, 240);
+  for (const double t_s : {2.02, 2.04}) {
+    View cur = renderView(*scene_, motion_->poseAt(t_s));
+    cur.gray(most).setTo(20);
+    cur_pyr_->build(cur.gray);
+    tracking::TrackingResult r;
+    r.T_cur_ref = cur.T_w_c.inverse() * ref_view_.T_w_c;  // even at the true pose
+    masking.updateOcclusion(reference_, *cur_pyr_, r, big);
+  }
+  // Either past half the points (the level's mask is not used) or by its robust scale being the block's own.
+  EXPECT_LT(big.maskedPoints(), 0.05 * static_cast<double>(reference_.totalPoints()));
+}

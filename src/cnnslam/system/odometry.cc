@@ -186,6 +186,7 @@ void Odometry::reportLeft(Keyframe& kf) {
 void Odometry::demoteActive() {
   if (!active_) return;
   reportLeft(*active_);
+  active_->occlusion = {};  // what covered it then is not where it is when the key-frame is used again
   recent_.push_front(active_);
   while (static_cast<int>(recent_.size()) > settings_.recovery_keyframes) {
     retire(*recent_.back());
@@ -463,7 +464,8 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
   }
   auto attempt = [&](const Keyframe& kf, const geometry::SE3& T_w_init) {
     tracking::TrackingResult r =
-        tracker_.track(kf.reference, *current_, T_w_init.inverse() * kf.T_w_kf, a_last_, b_last_, typical_rms_);
+        tracker_.track(kf.reference, *current_, T_w_init.inverse() * kf.T_w_kf, a_last_, b_last_, typical_rms_, 0,
+                       false, &kf.occlusion);
     believe(kf, r, frame.index);
     return r;
   };
@@ -505,6 +507,7 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
         spdlog::debug("frame {}: recovered against key-frame {}", frame.index, kf->id);
         // The failed key-frame stays available for later recoveries, in the recovered one's place.
         reportLeft(*active_);
+        active_->occlusion = {};
         *it = active_;
         active_ = kf;
         result = r;
@@ -566,6 +569,11 @@ publish::FrameReport Odometry::process(const data::Frame& frame) {
   T_w_last_ = T_w_c;
   a_last_ = result.brightness_a;
   b_last_ = result.brightness_b;
+  // Which of the key-frame's points stay outliers; a repeated frame is no new evidence.
+  if (settings_.tracker.occlusion_frames > 0) {
+    stats_.occluded_frames += active_->occlusion.maskedPoints() > 0;  // the mask this frame was tracked with
+    if (!duplicate) tracker_.updateOcclusion(active_->reference, *current_, result, active_->occlusion);
+  }
   // Slow running mean: blur and noise change over seconds, a wrong alignment jumps at once. The floor is
   // the tracker's: right after a key-frame residuals are tiny whatever the depth quality.
   const float rms_floor = 2.0f * settings_.tracker.image_noise_sigma;

@@ -146,6 +146,7 @@ struct OdometryStats {
   int frames = 0, keyframes = 0, lost_frames = 0, recoveries = 0;
   int duplicate_frames = 0;        // the previous image again
   int hypothesis_recoveries = 0;   // tracked from another motion hypothesis than the velocity's
+  int occluded_frames = 0;         // tracked with some of the key-frame's points left out as occluded
   int relocalisations = 0, reinitialisations = 0;
   int keyframe_reuses = 0;         // a key-frame was due, and an existing one near the pose became active again
   int keyframe_depth_failures = 0;
@@ -196,6 +197,7 @@ class Odometry {
     cv::Mat depth_sigma_f16;  // retired: the depth's sigma in half floats (a quarter of the variance's bytes)
     std::unique_ptr<image::Pyramid> pyramid;
     tracking::ReferenceFrame reference;
+    tracking::OcclusionMask occlusion;  // its points that stayed outliers (TrackerSettings::occlusion_frames)
     int refinements_since_rebuild = 0;
     double timestamp_s = 0;
     cv::Mat image_bgr;  // processing resolution, colour (for the outputs)

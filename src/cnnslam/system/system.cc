@@ -69,6 +69,9 @@ System::System(const camera::PinholeCamera& input_camera, SystemConfig config, S
                             "graph.geometric_window at least 1 and graph.geometric_min_fitness between 0 and 1; "
                             "got {}, {}, {}, {}",
                             g.geometric_voxel, g.geometric_max_distance, g.geometric_window, g.geometric_min_fitness));
+  if (c.odometry.tracker.occlusion_frames < 0 || c.odometry.tracker.occlusion_frames > 255)
+    throw Error(fmt::format("tracker.occlusion_frames must be between 0 (off) and 255, got {}",
+                            c.odometry.tracker.occlusion_frames));
   if (!(c.keyframes.min_overlap >= 0 && c.keyframes.min_overlap <= 1))
     throw Error(fmt::format("keyframes.min_overlap must be between 0 and 1, got {}", c.keyframes.min_overlap));
   if (c.depth_source != "auto" && c.depth_source != "cnn" && c.depth_source != "sensor" &&
@@ -423,6 +426,7 @@ nlohmann::json System::report() const {
                    {"recoveries", stats.recoveries},
                    {"duplicate_frames", stats.duplicate_frames},
                    {"hypothesis_recoveries", stats.hypothesis_recoveries},
+                   {"occluded_frames", stats.occluded_frames},
                    {"relocalisations", stats.relocalisations},
                    {"reinitialisations", stats.reinitialisations},
                    {"keyframe_reuses", stats.keyframe_reuses},

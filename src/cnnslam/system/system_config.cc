@@ -114,6 +114,7 @@ std::vector<std::pair<std::string, Field>> fields(SystemConfig& c) {
       {"tracker.min_hessian_condition", &t.min_hessian_condition},
       {"tracker.depth_error_grid", &t.depth_error_grid},
       {"tracker.depth_residual", &t.depth_residual},
+      {"tracker.occlusion_frames", &t.occlusion_frames},
       {"selection.min_gradient", &o.selection.min_gradient},
       {"selection.max_points_level0", &o.selection.max_points_level0},
       {"selection.min_points", &o.selection.min_points},

@@ -15,7 +15,7 @@ namespace cnnslam::tracking {
 
 void DirectTracker::evaluate(const LevelPoints& pts, const image::PyramidLevel& cur, const LevelIntrinsics& K,
                              const Eigen::Matrix3f& R, const Eigen::Vector3f& t, float a, float b,
-                             Normal& out) const {
+                             Normal& out, const OcclusionMask* occlusion, int level) const {
   out.H.setZero();
   out.g.setZero();
   out.cost = out.sq_res = out.weight_sum = 0;
@@ -24,6 +24,9 @@ void DirectTracker::evaluate(const LevelPoints& pts, const image::PyramidLevel& 
   const float sigma_i2 = settings_.image_noise_sigma * settings_.image_noise_sigma;
   const float k = settings_.huber_k;
   const bool with_depth = settings_.depth_residual && !cur.depth_m.empty();
+  const int min_run = settings_.occlusion_frames;
+  const bool masking = occlusion && min_run > 0 && static_cast<size_t>(level) < occlusion->runs.size() &&
+                       occlusion->active[static_cast<size_t>(level)] && occlusion->masked[static_cast<size_t>(level)] > 0;
   // Accumulate in float blocks of points, then into double, for speed without losing precision.
   Eigen::Matrix<float, 8, 8> Hf = Eigen::Matrix<float, 8, 8>::Zero();
   Eigen::Matrix<float, 8, 1> gf = Eigen::Matrix<float, 8, 1>::Zero();
@@ -40,10 +43,13 @@ void DirectTracker::evaluate(const LevelPoints& pts, const image::PyramidLevel& 
     const float rn = std::abs(r) * inv_sigma;
     const float huber_w = rn <= k ? 1.0f : k / rn;
     const float w = huber_w / var;
-    out.cost += rn <= k ? 0.5 * rn * rn : k * (rn - 0.5 * k);
     out.sq_res += huber_w * r * r;
     out.weight_sum += huber_w;
     if (huber_w > 0.5f) ++out.good;
+    // A masked point is left out of the estimate only: the quality figures above still see it, so that
+    // masking can never make a wrong alignment look good.
+    if (masking && occlusion->masks(level, pts.uv[i], min_run)) continue;
+    out.cost += rn <= k ? 0.5 * rn * rn : k * (rn - 0.5 * k);
     const Eigen::Matrix<float, 8, 1>& J = wr.J;
     Hf.noalias() += (w * J) * J.transpose();
     gf.noalias() += (w * r) * J;
@@ -72,7 +78,8 @@ void DirectTracker::evaluate(const LevelPoints& pts, const image::PyramidLevel& 
 
 TrackingResult DirectTracker::track(const ReferenceFrame& reference, const image::Pyramid& current,
                                     const geometry::SE3& T_cur_ref_init, float a_init, float b_init,
-                                    float typical_rms, int finest_level, bool rotation_only) {
+                                    float typical_rms, int finest_level, bool rotation_only,
+                                    const OcclusionMask* occlusion) {
   TrackingResult result;
   result.T_cur_ref = T_cur_ref_init;
   result.brightness_a = a_init;
@@ -93,7 +100,7 @@ TrackingResult DirectTracker::track(const ReferenceFrame& reference, const image
     const LevelIntrinsics K = levelIntrinsics(reference.camera(), lvl);
     auto eval = [&](const geometry::SE3& pose, double aa, double bb, Normal& out) {
       evaluate(pts, cur, K, pose.rotationMatrix().cast<float>(), pose.translation().cast<float>(),
-               static_cast<float>(aa), static_cast<float>(bb), out);
+               static_cast<float>(aa), static_cast<float>(bb), out, occlusion, lvl);
       // A weak Gaussian prior keeps (a, b) near 0 where the data cannot tell them from the pose.
       if (settings_.estimate_brightness) {
         const double wa = 1.0 / (settings_.brightness_sigma_a * settings_.brightness_sigma_a);
@@ -193,6 +200,61 @@ TrackingResult DirectTracker::track(const ReferenceFrame& reference, const image
     result.ok = true;
   }
   return result;
+}
+
+void DirectTracker::updateOcclusion(const ReferenceFrame& reference, const image::Pyramid& current,
+                                    const TrackingResult& r, OcclusionMask& occlusion) const {
+  if (settings_.occlusion_frames <= 0 || reference.numLevels() == 0 ||
+      reference.camera().width() != current.width() || reference.camera().height() != current.height())
+    return;
+  const int levels = std::min(reference.numLevels(), current.numLevels());
+  const size_t n_levels = static_cast<size_t>(levels);
+  if (occlusion.runs.size() != n_levels) {
+    occlusion.runs.assign(n_levels, cv::Mat());
+    occlusion.masked.assign(n_levels, 0);
+    occlusion.active.assign(n_levels, false);
+  }
+  const Eigen::Matrix3f R = r.T_cur_ref.rotationMatrix().cast<float>();
+  const Eigen::Vector3f t = r.T_cur_ref.translation().cast<float>();
+  const float gain = std::exp(r.brightness_a);
+  const float sigma_i2 = settings_.image_noise_sigma * settings_.image_noise_sigma;
+  const int min_run = settings_.occlusion_frames;
+  for (int lvl = 0; lvl < levels; ++lvl) {
+    const size_t l = static_cast<size_t>(lvl);
+    const LevelPoints& pts = reference.level(lvl);
+    const image::PyramidLevel& cur = current.level(lvl);
+    const LevelIntrinsics K = levelIntrinsics(reference.camera(), lvl);
+    cv::Mat& runs = occlusion.runs[l];
+    if (runs.rows != K.height || runs.cols != K.width) runs = cv::Mat::zeros(K.height, K.width, CV_8U);
+    // Two passes: the frame's normalised residuals give its robust scale, then each point is judged by it.
+    std::vector<float>& rn = occlusion.scratch;
+    rn.assign(pts.size(), -1.0f);
+    for (size_t i = 0; i < pts.size(); ++i) {
+      WarpResidual wr;
+      if (!warpResidual(pts.p_ref[i], pts.intensity[i], cur, K, R, t, gain, r.brightness_b, wr)) continue;
+      const float var = 2.0f * sigma_i2 + wr.dr_drho * wr.dr_drho * pts.inv_depth_var[i];
+      rn[i] = std::abs(wr.r) / std::sqrt(var);
+    }
+    std::vector<float>& inside = occlusion.sorted;
+    inside.clear();
+    for (float v : rn)
+      if (v >= 0) inside.push_back(v);
+    int masked = 0;
+    if (inside.size() >= 10) {
+      auto mid = inside.begin() + static_cast<std::ptrdiff_t>(inside.size() / 2);
+      std::nth_element(inside.begin(), mid, inside.end());
+      // The normalised residuals' own scale, at least the model's: 3 of it is an outlier.
+      const float threshold = 3.0f * std::max(1.0f, 1.4826f * *mid);
+      for (size_t i = 0; i < pts.size(); ++i) {
+        uchar& run = runs.at<uchar>(static_cast<int>(pts.uv[i].y()), static_cast<int>(pts.uv[i].x()));
+        // Out of view: nothing measured, nothing kept (it is judged again when it is back in view).
+        run = rn[i] > threshold ? static_cast<uchar>(std::min(255, run + 1)) : 0;
+        masked += run >= min_run;
+      }
+    }
+    occlusion.masked[l] = masked;
+    occlusion.active[l] = 2 * masked <= static_cast<int>(pts.size());
+  }
 }
 
 Eigen::Matrix<double, 6, 6> DirectTracker::poseInformation(const ReferenceFrame& reference,

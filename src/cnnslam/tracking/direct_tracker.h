@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <string_view>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -46,6 +47,33 @@ struct TrackerSettings {
   // default: it needs depth registered to the colour image, which the one real RGB-D sequence here (7-Scenes)
   // does not have (docs/robustness.md, "The sensor's depth as a residual").
   bool depth_residual = false;
+  // Points whose residual stays an outlier (an occluder, a moving object) are left out of the alignment, as
+  // DVO and DSO leave them out, after this many tracked frames in a row (0: never). The quality figures
+  // (usable share, residual rms) still count them: a mask never makes a wrong alignment look good.
+  // An outlier is beyond 3 robust sigmas of the frame's own normalised residuals (1.4826 MAD), so the test
+  // follows the sequence's noise and the depth's quality. A masked point is still measured after each frame
+  // and comes back as soon as it fits; a level never masks more than half its points (past that it is the
+  // pose that is in doubt, not the points).
+  int occlusion_frames = 0;
+};
+
+// Per key-frame: for each pyramid level, per pixel of that level, how many tracked frames in a row the point
+// there was an outlier (DirectTracker::updateOcclusion), and whether the level's mask is used.
+struct OcclusionMask {
+  std::vector<cv::Mat> runs;     // CV_8U, one per level, the level's size; empty until the first update
+  std::vector<int> masked;       // points masked per level
+  std::vector<bool> active;      // false where masking would drop more than half the level's points
+  std::vector<float> scratch, sorted;  // normalised residuals (reused, so that updates do not allocate)
+  bool masks(int level, const Eigen::Vector2f& uv, int min_run) const {
+    const size_t l = static_cast<size_t>(level);
+    if (l >= runs.size() || !active[l]) return false;
+    return runs[l].at<uchar>(static_cast<int>(uv.y()), static_cast<int>(uv.x())) >= min_run;
+  }
+  int maskedPoints() const {
+    int n = 0;
+    for (size_t l = 0; l < masked.size(); ++l) n += active[l] ? masked[l] : 0;
+    return n;
+  }
 };
 
 // The two residual tests' failures (TrackingResult::failure): an alignment that fails only one of these still
@@ -177,9 +205,15 @@ class DirectTracker {
   // translation of T_cur_ref_init and the brightness (a_init, b_init) and estimates the rotation alone: a
   // pre-alignment for fast turns, where a full step from a wrong start trades rotation for translation (and
   // a free brightness model absorbs what the wrong rotation leaves).
+  // `occlusion` (with settings().occlusion_frames > 0): the key-frame's points to leave out.
   TrackingResult track(const ReferenceFrame& reference, const image::Pyramid& current,
                        const geometry::SE3& T_cur_ref_init, float a_init = 0.0f, float b_init = 0.0f,
-                       float typical_rms = 0.0f, int finest_level = 0, bool rotation_only = false);
+                       float typical_rms = 0.0f, int finest_level = 0, bool rotation_only = false,
+                       const OcclusionMask* occlusion = nullptr);
+
+  // After a frame was tracked (r.ok): each point's outlier run at the pose found, at every level.
+  void updateOcclusion(const ReferenceFrame& reference, const image::Pyramid& current, const TrackingResult& r,
+                       OcclusionMask& occlusion) const;
 
   // The information (inverse covariance) of a tracked pose `r.T_cur_ref`, of the left twist [rho; phi] on
   // it, at the finest level, for a pose graph to weight it by. The Gauss-Newton estimate's sandwich
@@ -203,7 +237,8 @@ class DirectTracker {
     int depth_used = 0;     // depth residuals taken (RGB-D)
   };
   void evaluate(const LevelPoints& pts, const image::PyramidLevel& cur, const LevelIntrinsics& K,
-                const Eigen::Matrix3f& R, const Eigen::Vector3f& t, float a, float b, Normal& out) const;
+                const Eigen::Matrix3f& R, const Eigen::Vector3f& t, float a, float b, Normal& out,
+                const OcclusionMask* occlusion = nullptr, int level = 0) const;
 
   TrackerSettings settings_;
 };
