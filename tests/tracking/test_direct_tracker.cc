@@ -477,6 +477,26 @@ TEST_F(TrackerTest, PointsThatStayOutliersAreLeftOutUntilTheyFitAgain) {
     EXPECT_LT(other_after, 0.05);
   }
 
+  // The key-frame's points selected again without those under the block (its depth refined away there): the
+  // pixels that lost their point keep no run for a point selected there later.
+  {
+    tracking::OcclusionMask again;
+    View cur = renderView(*scene_, motion_->poseAt(2.04));
+    cur.gray(block).setTo(20);
+    cur_pyr_->build(cur.gray);
+    tracking::TrackingResult r;
+    r.T_cur_ref = cur.T_w_c.inverse() * ref_view_.T_w_c;
+    masking.updateOcclusion(reference_, *cur_pyr_, r, again);
+    ASSERT_GT(cv::countNonZero(again.runs[0](block)), 50);
+    cv::Mat depth = ref_view_.depth_m.clone();
+    depth(block).setTo(0);
+    tracking::ReferenceFrame without;
+    without.build(*ref_pyr_, kCam, depth, cv::Mat());
+    masking.updateOcclusion(without, *cur_pyr_, r, again);
+    // (The key-frame moved little: its block area is about the current image's.)
+    EXPECT_LT(cv::countNonZero(again.runs[0](cv::Rect(50, 40, 90, 160))), 5);
+  }
+
   // Most of the image covered twice: the mask would drop more than half the points, so it is not used.
   tracking::OcclusionMask big;
   const cv::Rect most(0, 0, 250, 240);
@@ -489,5 +509,7 @@ TEST_F(TrackerTest, PointsThatStayOutliersAreLeftOutUntilTheyFitAgain) {
     masking.updateOcclusion(reference_, *cur_pyr_, r, big);
   }
   // Either past half the points (the level's mask is not used) or by its robust scale being the block's own.
+  ASSERT_FALSE(big.masked.empty());
+  EXPECT_TRUE(!big.active[0] || big.masked[0] < 0.05 * static_cast<double>(reference_.level(0).size()));
   EXPECT_LT(big.maskedPoints(), 0.05 * static_cast<double>(reference_.totalPoints()));
 }

@@ -658,9 +658,11 @@ tracking::TrackingResult Odometry::trackHypotheses(const Keyframe& kf) {
   std::vector<Scored> scored;
   for (const geometry::SE3& T_w_c : guesses) {
     const geometry::SE3 T_c_kf = T_w_c.inverse() * kf.T_w_kf;
-    const tracking::TrackingResult r1 = tracker_.track(ref, *current_, T_c_kf, a_last_, b_last_, 0, coarsest, true);
+    const tracking::TrackingResult r1 = tracker_.track(ref, *current_, T_c_kf, a_last_, b_last_, 0, coarsest, true,
+                                                       &kf.occlusion);
     const tracking::TrackingResult r2 =
-        tracker_.track(ref, *current_, r1.T_cur_ref, r1.brightness_a, r1.brightness_b, 0, coarsest, false);
+        tracker_.track(ref, *current_, r1.T_cur_ref, r1.brightness_a, r1.brightness_b, 0, coarsest, false,
+                       &kf.occlusion);
     scored.push_back({r2, r2.usable_share});
   }
   // Ranked through indices: libstdc++'s stable_sort moves the elements through a temporary buffer that
@@ -674,7 +676,8 @@ tracking::TrackingResult Odometry::trackHypotheses(const Keyframe& kf) {
   for (int i = 0; i < std::min<int>(settings_.recovery.hypotheses_tracked, static_cast<int>(scored.size())); ++i) {
     const tracking::TrackingResult& c = scored[order[static_cast<size_t>(i)]].coarse;
     tracking::TrackingResult r =
-        tracker_.track(ref, *current_, c.T_cur_ref, c.brightness_a, c.brightness_b, typical_rms_);
+        tracker_.track(ref, *current_, c.T_cur_ref, c.brightness_a, c.brightness_b, typical_rms_, 0, false,
+                       &kf.occlusion);
     believe(kf, r, -1);
     if (r.ok) return r;
     if (i == 0 || r.usable_share > best.usable_share) best = r;

@@ -19,7 +19,7 @@ void DirectTracker::evaluate(const LevelPoints& pts, const image::PyramidLevel& 
   out.H.setZero();
   out.g.setZero();
   out.cost = out.sq_res = out.weight_sum = 0;
-  out.inside = out.good = out.depth_used = 0;
+  out.inside = out.good = out.depth_used = out.masked = 0;
   const float gain = std::exp(a);
   const float sigma_i2 = settings_.image_noise_sigma * settings_.image_noise_sigma;
   const float k = settings_.huber_k;
@@ -48,7 +48,10 @@ void DirectTracker::evaluate(const LevelPoints& pts, const image::PyramidLevel& 
     if (huber_w > 0.5f) ++out.good;
     // A masked point is left out of the estimate only: the quality figures above still see it, so that
     // masking can never make a wrong alignment look good.
-    if (masking && occlusion->masks(level, pts.uv[i], min_run)) continue;
+    if (masking && occlusion->masks(level, pts.uv[i], min_run)) {
+      ++out.masked;
+      continue;
+    }
     out.cost += rn <= k ? 0.5 * rn * rn : k * (rn - 0.5 * k);
     const Eigen::Matrix<float, 8, 1>& J = wr.J;
     Hf.noalias() += (w * J) * J.transpose();
@@ -142,8 +145,8 @@ TrackingResult DirectTracker::track(const ReferenceFrame& reference, const image
       const double b_new = settings_.estimate_brightness ? b + delta(7) : 0.0;
       eval(T_new, a_new, b_new, trial);
       // Compare mean costs so a step that pushes points out of view (or off the known depth) is not rewarded.
-      const double old_mean = normal.cost / std::max(1, normal.inside + normal.depth_used);
-      const double new_mean = trial.cost / std::max(1, trial.inside + trial.depth_used);
+      const double old_mean = normal.cost / std::max(1, normal.inside - normal.masked + normal.depth_used);
+      const double new_mean = trial.cost / std::max(1, trial.inside - trial.masked + trial.depth_used);
       if (new_mean <= old_mean && trial.inside >= normal.inside / 2) {
         T = T_new;
         a = a_new;
@@ -224,8 +227,13 @@ void DirectTracker::updateOcclusion(const ReferenceFrame& reference, const image
     const LevelPoints& pts = reference.level(lvl);
     const image::PyramidLevel& cur = current.level(lvl);
     const LevelIntrinsics K = levelIntrinsics(reference.camera(), lvl);
-    cv::Mat& runs = occlusion.runs[l];
-    if (runs.rows != K.height || runs.cols != K.width) runs = cv::Mat::zeros(K.height, K.width, CV_8U);
+    // Runs are carried to a cleared image for the current points only: a pixel that lost its point when the
+    // key-frame's points were selected again (after its depth was refined) keeps no run for a later one.
+    const cv::Mat& runs = occlusion.runs[l];
+    if (runs.rows != K.height || runs.cols != K.width) occlusion.runs[l] = cv::Mat::zeros(K.height, K.width, CV_8U);
+    cv::Mat& next = occlusion.next;
+    next.create(K.height, K.width, CV_8U);
+    next.setTo(0);
     // Two passes: the frame's normalised residuals give its robust scale, then each point is judged by it.
     std::vector<float>& rn = occlusion.scratch;
     rn.assign(pts.size(), -1.0f);
@@ -246,14 +254,18 @@ void DirectTracker::updateOcclusion(const ReferenceFrame& reference, const image
       // The normalised residuals' own scale, at least the model's: 3 of it is an outlier.
       const float threshold = 3.0f * std::max(1.0f, 1.4826f * *mid);
       for (size_t i = 0; i < pts.size(); ++i) {
-        uchar& run = runs.at<uchar>(static_cast<int>(pts.uv[i].y()), static_cast<int>(pts.uv[i].x()));
+        const int y = static_cast<int>(pts.uv[i].y()), x = static_cast<int>(pts.uv[i].x());
         // Out of view: nothing measured, nothing kept (it is judged again when it is back in view).
-        run = rn[i] > threshold ? static_cast<uchar>(std::min(255, run + 1)) : 0;
+        if (!(rn[i] > threshold)) continue;
+        const uchar run = static_cast<uchar>(std::min(255, runs.at<uchar>(y, x) + 1));
+        next.at<uchar>(y, x) = run;
         masked += run >= min_run;
       }
     }
+    std::swap(occlusion.runs[l], next);
     occlusion.masked[l] = masked;
-    occlusion.active[l] = 2 * masked <= static_cast<int>(pts.size());
+    // A backstop: with more than half the measured points beyond 3 robust sigmas the scale itself is theirs.
+    occlusion.active[l] = 2 * masked <= static_cast<int>(inside.size());
   }
 }
 

@@ -49,7 +49,8 @@ struct TrackerSettings {
   bool depth_residual = false;
   // Points whose residual stays an outlier (an occluder, a moving object) are left out of the alignment, as
   // DVO and DSO leave them out, after this many tracked frames in a row (0: never). The quality figures
-  // (usable share, residual rms) still count them: a mask never makes a wrong alignment look good.
+  // (usable share, residual rms) still count them: a mask never makes a wrong alignment look good. (The
+  // conditioning test is of the estimate, so of the points it used.)
   // An outlier is beyond 3 robust sigmas of the frame's own normalised residuals (1.4826 MAD), so the test
   // follows the sequence's noise and the depth's quality. A masked point is still measured after each frame
   // and comes back as soon as it fits; a level never masks more than half its points (past that it is the
@@ -64,6 +65,7 @@ struct OcclusionMask {
   std::vector<int> masked;       // points masked per level
   std::vector<bool> active;      // false where masking would drop more than half the level's points
   std::vector<float> scratch, sorted;  // normalised residuals (reused, so that updates do not allocate)
+  cv::Mat next;                        // the runs being written
   bool masks(int level, const Eigen::Vector2f& uv, int min_run) const {
     const size_t l = static_cast<size_t>(level);
     if (l >= runs.size() || !active[l]) return false;
@@ -234,6 +236,7 @@ class DirectTracker {
     double sq_res = 0;      // sum of weight * r^2 (for rms)
     double weight_sum = 0;
     int inside = 0, good = 0;
+    int masked = 0;         // inside, but left out of the estimate (OcclusionMask)
     int depth_used = 0;     // depth residuals taken (RGB-D)
   };
   void evaluate(const LevelPoints& pts, const image::PyramidLevel& cur, const LevelIntrinsics& K,
