@@ -413,8 +413,8 @@ TEST_F(TrackerTest, TheSensorsDepthTracksWhereTheImagesHaveNoTexture) {
 }
 
 // A block crossing the view (a person walking past): the key-frame's points it covers stay outliers, are left
-// out of the estimate after occlusion_frames tracked frames, and come back once it has gone. A mask over most of the image is
-// not used: then it is the pose that is in doubt.
+// out of the estimate after occlusion_frames tracked frames, and come back once it has gone. A mask over most
+// of the image is not used: then it is the pose that is in doubt.
 TEST_F(TrackerTest, PointsThatStayOutliersAreLeftOutUntilTheyFitAgain) {
   tracking::TrackerSettings settings;
   settings.occlusion_frames = 2;

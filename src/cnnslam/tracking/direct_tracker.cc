@@ -25,8 +25,9 @@ void DirectTracker::evaluate(const LevelPoints& pts, const image::PyramidLevel& 
   const float k = settings_.huber_k;
   const bool with_depth = settings_.depth_residual && !cur.depth_m.empty();
   const int min_run = settings_.occlusion_frames;
-  const bool masking = occlusion && min_run > 0 && static_cast<size_t>(level) < occlusion->runs.size() &&
-                       occlusion->active[static_cast<size_t>(level)] && occlusion->masked[static_cast<size_t>(level)] > 0;
+  const size_t l = static_cast<size_t>(level);
+  const bool masking =
+      occlusion && min_run > 0 && l < occlusion->runs.size() && occlusion->active[l] && occlusion->masked[l] > 0;
   // Accumulate in float blocks of points, then into double, for speed without losing precision.
   Eigen::Matrix<float, 8, 8> Hf = Eigen::Matrix<float, 8, 8>::Zero();
   Eigen::Matrix<float, 8, 1> gf = Eigen::Matrix<float, 8, 1>::Zero();

@@ -53,8 +53,8 @@ struct TrackerSettings {
   // conditioning test is of the estimate, so of the points it used.)
   // An outlier is beyond 3 robust sigmas of the frame's own normalised residuals (1.4826 MAD), so the test
   // follows the sequence's noise and the depth's quality. A masked point is still measured after each frame
-  // and comes back as soon as it fits; a level never masks more than half its points (past that it is the
-  // pose that is in doubt, not the points).
+  // and comes back as soon as it fits; a level never masks more than half its measured points (past that it
+  // is the pose that is in doubt, not the points).
   int occlusion_frames = 0;
 };
 
@@ -63,7 +63,7 @@ struct TrackerSettings {
 struct OcclusionMask {
   std::vector<cv::Mat> runs;     // CV_8U, one per level, the level's size; empty until the first update
   std::vector<int> masked;       // points masked per level
-  std::vector<bool> active;      // false where masking would drop more than half the level's points
+  std::vector<bool> active;      // false where masking would drop more than half the level's measured points
   std::vector<float> scratch, sorted;  // normalised residuals (reused, so that updates do not allocate)
   cv::Mat next;                        // the runs being written
   bool masks(int level, const Eigen::Vector2f& uv, int min_run) const {
