@@ -131,9 +131,9 @@ struct KeyframeGraphSettings {
   // them apart (docs/robustness.md, fourteenth session on issue 15). Spacing and distances relative to the
   // older key-frame's mean depth.
   // Only within one piece of the map, and never for a re-initialised key-frame: there the graph's relative
-  // pose is a guess, and ICP from a guess can lock onto the wrong part of a room of planes. The window's size: 1 (the previous
-  // key-frame) gives the RGB-D model 88% of points within 5 cm of the surface at the same ATE; 3 gives 90%,
-  // but the RGB-D table's trajectories lose more.
+  // pose is a guess, and ICP from a guess can lock onto the wrong part of a room of planes. The window's
+  // size: 1 (the previous key-frame) gives the RGB-D model 88% of points within 5 cm of the surface at the
+  // same ATE; 3 gives 90%, but the RGB-D table's trajectories lose more.
   bool geometric_edges = false;
   int geometric_window = 1;
   double geometric_voxel = 0.015;        // the clouds' point spacing

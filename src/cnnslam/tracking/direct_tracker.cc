@@ -25,9 +25,12 @@ void DirectTracker::evaluate(const LevelPoints& pts, const image::PyramidLevel& 
   const float k = settings_.huber_k;
   const bool with_depth = settings_.depth_residual && !cur.depth_m.empty();
   const int min_run = settings_.occlusion_frames;
+  // The level's runs where its mask is used (OcclusionMask::masks, looked up once for the whole loop).
   const size_t l = static_cast<size_t>(level);
-  const bool masking =
-      occlusion && min_run > 0 && l < occlusion->runs.size() && occlusion->active[l] && occlusion->masked[l] > 0;
+  const cv::Mat* runs =
+      occlusion && min_run > 0 && l < occlusion->runs.size() && occlusion->active[l] && occlusion->masked[l] > 0
+          ? &occlusion->runs[l]
+          : nullptr;
   // Accumulate in float blocks of points, then into double, for speed without losing precision.
   Eigen::Matrix<float, 8, 8> Hf = Eigen::Matrix<float, 8, 8>::Zero();
   Eigen::Matrix<float, 8, 1> gf = Eigen::Matrix<float, 8, 1>::Zero();
@@ -38,8 +41,7 @@ void DirectTracker::evaluate(const LevelPoints& pts, const image::PyramidLevel& 
     if (!warpResidual(pts.p_ref[i], pts.intensity[i], cur, K, R, t, gain, b, wr)) continue;
     ++out.inside;
     const float r = wr.r;
-    // Residual variance: image noise on both images plus the reference inverse-depth uncertainty.
-    const float var = 2.0f * sigma_i2 + wr.dr_drho * wr.dr_drho * pts.inv_depth_var[i];
+    const float var = residualVariance(wr, pts.inv_depth_var[i], sigma_i2);
     const float inv_sigma = 1.0f / std::sqrt(var);
     const float rn = std::abs(r) * inv_sigma;
     const float huber_w = rn <= k ? 1.0f : k / rn;
@@ -49,7 +51,7 @@ void DirectTracker::evaluate(const LevelPoints& pts, const image::PyramidLevel& 
     if (huber_w > 0.5f) ++out.good;
     // A masked point is left out of the estimate only: the quality figures above still see it, so that
     // masking can never make a wrong alignment look good.
-    if (masking && occlusion->masks(level, pts.uv[i], min_run)) {
+    if (runs && runs->at<uchar>(static_cast<int>(pts.uv[i].y()), static_cast<int>(pts.uv[i].x())) >= min_run) {
       ++out.masked;
       continue;
     }
@@ -241,7 +243,7 @@ void DirectTracker::updateOcclusion(const ReferenceFrame& reference, const image
     for (size_t i = 0; i < pts.size(); ++i) {
       WarpResidual wr;
       if (!warpResidual(pts.p_ref[i], pts.intensity[i], cur, K, R, t, gain, r.brightness_b, wr)) continue;
-      const float var = 2.0f * sigma_i2 + wr.dr_drho * wr.dr_drho * pts.inv_depth_var[i];
+      const float var = residualVariance(wr, pts.inv_depth_var[i], sigma_i2);
       rn[i] = std::abs(wr.r) / std::sqrt(var);
     }
     std::vector<float>& inside = occlusion.sorted;

@@ -158,6 +158,12 @@ inline bool warpResidual(const Eigen::Vector3f& p_ref, float i_ref, const image:
   return true;
 }
 
+// The variance of a point's photometric residual (LSD-SLAM's): image noise on both images plus the reference
+// inverse-depth uncertainty through the warp.
+inline float residualVariance(const WarpResidual& wr, float inv_depth_var, float sigma_i2) {
+  return 2.0f * sigma_i2 + wr.dr_drho * wr.dr_drho * inv_depth_var;
+}
+
 // One reference point's depth residual r = D_cur(w(p)) - z_c(p) at pose (R, t) and its Jacobian on the pose
 // twist (as WarpResidual's; the brightness entries are 0). Returns false outside the image or where the
 // current depth or its gradient is unknown (a depth edge, a hole) at any of the four pixels sampled.
