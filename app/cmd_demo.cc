@@ -2,12 +2,12 @@
 // temporary folder, runs the monocular pipeline on it, and prints what it did and where it wrote.
 #include <unistd.h>
 
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
 
 #include "cnnslam/cnn/model_card.h"
 #include "cnnslam/synth/sequence_writer.h"
+#include "cnnslam/util/atomic_file.h"
 #include "cnnslam/util/error.h"
 #include "commands.h"
 #include "run_pipeline.h"
@@ -29,14 +29,7 @@ void registerDemo(CLI::App& root) {
   cmd->add_option("--seed", args->seed, "Scene and trajectory seed")->capture_default_str();
   cmd->add_option("--motion", args->motion, "handheld, orbit, rotation or mixed")->capture_default_str();
   cmd->callback([args] {
-    fs::path root_dir;
-    if (args->out.empty()) {
-      root_dir = fs::temp_directory_path() /
-                 ("cnnslam_demo_" + std::to_string(::getpid()) + "_" +
-                  std::to_string(std::chrono::system_clock::now().time_since_epoch().count() % 1000000));
-    } else {
-      root_dir = args->out;
-    }
+    const fs::path root_dir = args->out.empty() ? util::createTemporaryFolder("cnnslam_demo_") : fs::path(args->out);
     std::error_code ec;
     if (!fs::is_directory(fs::absolute(root_dir).parent_path(), ec))
       throw Error(root_dir, "parent folder does not exist");
@@ -61,7 +54,7 @@ void registerDemo(CLI::App& root) {
     // The monocular pipeline: with the depth network when its weights are found, else with the simulated
     // network (the rendered depth, degraded as a real network errs), so the demo needs no data at all.
     RunArgs run;
-    run.dataset = sequence.string();
+    run.input.dataset = sequence.string();
     run.out = (root_dir / "run").string();
     run.config.depth_source = "simulated";
     try {

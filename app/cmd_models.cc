@@ -1,8 +1,8 @@
 // `cnnslam models`: the model cards, where their weights were looked for, what was found (checksummed), and
 // their licences; `cnnslam models fetch --from DIR_OR_URL` gets missing weights into the user's cache.
-#include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <vector>
 
 #include "cnnslam/cnn/model_card.h"
@@ -12,22 +12,6 @@
 
 namespace cnnslam::app {
 namespace fs = std::filesystem;
-
-namespace {
-// The cards named, or every card in the project's models/ folder.
-std::vector<fs::path> cards(const std::vector<std::string>& named) {
-  std::vector<fs::path> out;
-  for (const std::string& n : named) out.push_back(cnn::resolveModelCardPath(n));
-  if (!named.empty()) return out;
-  const fs::path dir = cnn::resolveModelCardPath("models");
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec)) throw Error(dir, "no models/ folder of cards found (name the cards)");
-  for (const auto& e : fs::directory_iterator(dir))
-    if (e.path().extension() == ".yaml") out.push_back(e.path());
-  std::sort(out.begin(), out.end());
-  return out;
-}
-}  // namespace
 
 void registerModels(CLI::App& root) {
   auto* cmd = root.add_subcommand("models", "List the networks' cards and where their weights are (checksummed); "
@@ -47,7 +31,7 @@ void registerModels(CLI::App& root) {
                 "../shared/models/<folder>/, $CNNSLAM_SHARED_DIR/models/<folder>/, the cache %s/<folder>/\n\n",
                 cnn::modelCacheDir().string().c_str());
     int missing = 0;
-    for (const fs::path& card : cards(*named)) {
+    for (const fs::path& card : cnn::modelCards(*named)) {
       const cnn::WeightsInfo w = cnn::describeWeights(card);
       std::printf("%s (%s)  %s\n  weights: %s", w.name.c_str(), w.task.c_str(), card.string().c_str(), w.weights.c_str());
       if (w.size) std::printf(", %ju bytes", w.size);
@@ -73,7 +57,7 @@ void registerModels(CLI::App& root) {
   });
   fetch->callback([from, fetch_named] {
     int failed = 0;
-    for (const fs::path& card : cards(*fetch_named)) {
+    for (const fs::path& card : cnn::modelCards(*fetch_named)) {
       const cnn::WeightsInfo w = cnn::describeWeights(card);
       if (w.found && cnn::checkWeights(w.sha256, w.size, *w.found).empty()) {
         std::printf("%s: already there: %s\n", w.name.c_str(), w.found->string().c_str());

@@ -66,11 +66,11 @@ void registerRun(CLI::App& root) {
   auto values = std::make_shared<std::map<std::string, std::pair<CLI::Option*, std::string>>>();
   auto flags = std::make_shared<std::vector<std::pair<CLI::Option*, std::string>>>();
   auto* src = cmd->add_option_group("input", "Where frames come from (one of)");
-  src->add_option("--dataset", args->dataset, "Dataset folder (TUM RGB-D, ICL-NUIM, 7-Scenes, image folder)");
-  src->add_option("--video", args->video, "Video file");
-  src->add_option("--camera", args->camera, "Live camera device number (e.g. 0)");
+  src->add_option("--dataset", args->input.dataset, "Dataset folder (TUM RGB-D, ICL-NUIM, 7-Scenes, image folder)");
+  src->add_option("--video", args->input.video, "Video file");
+  src->add_option("--camera", args->input.camera, "Live camera device number (e.g. 0)");
   src->require_option(1);
-  cmd->add_option("--calib", args->calib, "Camera YAML (overrides the dataset's; needed for videos and cameras)");
+  cmd->add_option("--calib", args->input.calib, "Camera YAML (overrides the dataset's; needed for videos and cameras)");
   cmd->add_option("--out", args->out, "Output folder (created if its parent exists)")->required();
   cmd->add_option("--config", *config_file,
                   "Configuration YAML (cnnslam config --dump prints every key with its default); --set and the "
@@ -83,7 +83,7 @@ void registerRun(CLI::App& root) {
     slot.first = cmd->add_option(o.flag, slot.second, o.help)->default_str(shown)->type_name(type);
   }
   for (const KeyOption& o : kOffFlags) flags->push_back({cmd->add_flag(o.flag, o.help), o.key});
-  cmd->add_option("--max-frames", args->max_frames, "Stop after this many frames (< 0: all)");
+  cmd->add_option("--max-frames", args->input.max_frames, "Stop after this many frames (< 0: all)");
   cmd->add_flag("--anchor-to-gt", args->anchor_to_gt,
                 "Start at the first frame's ground-truth pose, so that ATE without alignment measures drift");
   cmd->add_flag("--no-progress", args->no_progress, "No progress bar");

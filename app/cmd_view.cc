@@ -48,6 +48,7 @@ void registerView(CLI::App& root) {
     }
     if (args->ply.empty() || args->out.empty())
       throw Error("view: either --serve PORT RUN_DIR (the browser) or --ply FILE --out PNG (a picture)");
+    util::requireOutputFile(args->out);
     const auto points = map::readModelPly(args->ply);
     util::writeImageAtomic(args->out, map::renderPoints(points, args->view));
     std::printf("cnnslam view: %zu points -> %s\n", points.size(), args->out.c_str());

@@ -7,11 +7,11 @@
 #include <string>
 
 #include "cnnslam/util/error.h"
+#include "cnnslam/util/status_line.h"
 #include "commands.h"
-#include "progress.h"
 
 int main(int argc, char** argv) {
-  cnnslam::app::installStatusAwareLogger();  // log lines and the progress bar share the terminal
+  cnnslam::util::installStatusAwareLogger();  // log lines and the progress bar share the terminal
   CLI::App app{"cnnslam: dense monocular SLAM with CNN depth prediction (CNN-SLAM, CVPR 2017)"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("cnnslam 0.1.0"));

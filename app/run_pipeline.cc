@@ -10,18 +10,16 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
-#include "cnnslam/io/frame_source.h"
 #include "cnnslam/io/live_trajectory.h"
-#include "cnnslam/io/video_source.h"
 #include "cnnslam/system/run_evaluation.h"
 #include "cnnslam/system/run_files.h"
 #include "cnnslam/util/atomic_file.h"
 #include "cnnslam/util/error.h"
 #include "cnnslam/util/process_memory.h"
+#include "cnnslam/util/status_line.h"
 #include "cnnslam/util/stop_signals.h"
 #include "cnnslam/viewer/viewer_state.h"
 #include "cnnslam/viewer/web_server.h"
-#include "progress.h"
 
 namespace cnnslam::app {
 namespace fs = std::filesystem;
@@ -34,25 +32,12 @@ RunOutcome runPipeline(const RunArgs& args) {
   const fs::path out(args.out);
   // The output folder's parent checked first; the folder is created only once the input has opened.
   system::prepareRunFolder(out, args.overwrite);
-  std::unique_ptr<io::FrameSource> source;
-  io::Dataset* dataset = nullptr;
-  std::optional<std::string> calib;
-  if (!args.calib.empty()) calib = args.calib;
-  if (!args.dataset.empty()) {
-    io::DatasetOptions options;
-    options.camera_yaml = calib;
-    options.max_frames = args.max_frames;
-    auto ds = io::openDataset(args.dataset, options);
-    dataset = ds.get();
-    source = std::move(ds);
-  } else if (!args.video.empty()) {
-    source = io::VideoSource::openFile(args.video, calib);
-  } else {
-    source = io::VideoSource::openCamera(args.camera, calib);
-  }
+  io::OpenedInput opened = io::openInput(args.input);
+  io::FrameSource* source = opened.source.get();
+  io::Dataset* dataset = opened.dataset;
   system::SystemInput input;
   input.has_depth = dataset && dataset->hasDepth();
-  input.describe = dataset ? args.dataset : source->describe();
+  input.describe = opened.describe;
   // The key-frames' maps are kept in memory only where there is something to evaluate them against.
   system::KeyframeMapOptions maps;
   maps.folder = out / "keyframes";
@@ -106,7 +91,7 @@ RunOutcome runPipeline(const RunArgs& args) {
   }
 
   const size_t total = dataset ? dataset->size() : 0;
-  Progress progress(total, !args.no_progress && ::isatty(STDERR_FILENO));
+  util::Progress progress(total, !args.no_progress && ::isatty(STDERR_FILENO));
   const auto start = std::chrono::steady_clock::now();
   const double cpu_start_s = util::processCpuSeconds();
   std::string ended = "completed";
@@ -114,7 +99,7 @@ RunOutcome runPipeline(const RunArgs& args) {
   auto last_running = start;
   try {
     while (!util::StopSignals::requested()) {
-      if (args.max_frames >= 0 && slam.stats().frames >= args.max_frames) break;
+      if (args.input.max_frames >= 0 && slam.stats().frames >= args.input.max_frames) break;
       std::optional<data::Frame> frame = source->next();
       if (!frame) break;
       if (view) view->setCurrentImage(frame->image_bgr);
@@ -163,16 +148,6 @@ RunOutcome runPipeline(const RunArgs& args) {
     }
   }
   nlohmann::json run = system::runJson(slam, files, source->describe(), ended);
-  if (run.contains("global_model") && files.model_error.empty()) {
-    const nlohmann::json& m = run["global_model"];
-    std::printf("  global model: %zu points from %d key-frames (%zu seen by several)", m["points"].get<size_t>(),
-                m["keyframes"].get<int>(), m["multi_view_points"].get<size_t>());
-    if (m.contains("mesh")) std::printf("; mesh: %zu triangles", m["mesh"]["triangles"].get<size_t>());
-    if (m.contains("semantic"))
-      std::printf("; %.1f%% of multi-view points keep one label across key-frames",
-                  100 * m["semantic"]["consistent_label_share"].get<double>());
-    std::printf("\n");
-  }
   const auto& stats = slam.stats();
   run["requested_depth_source"] = args.config.depth_source;
   run["keyframe_maps"] = {{"folder", "keyframes"},
@@ -190,23 +165,9 @@ RunOutcome runPipeline(const RunArgs& args) {
   outcome.lost_frames = stats.lost_frames;
   outcome.fps = wall_s > 0 ? stats.frames / wall_s : 0.0;
   outcome.ended = ended;
-  const nlohmann::json& stages = run["timing"]["stages"];
-  std::printf("cnnslam run: %s\n", ended.c_str());
-  std::printf("  key-frame depth: %s\n", slam.depthDescription().c_str());
-  std::printf("  frames %d, key-frames %d, lost %d, recoveries %d, relocalisations %d, re-initialisations %d\n",
-              stats.frames, stats.keyframes, stats.lost_frames, stats.recoveries, stats.relocalisations,
-              stats.reinitialisations);
-  std::printf("  %.1f fps overall (%.2f s); tracking median %.2f ms/frame; peak memory %.0f MiB\n", outcome.fps,
-              wall_s, run["timing"]["tracking_ms_median"].get<double>(), util::peakMemoryMib());
-  std::printf("  time per stage (s): align %.2f, refine %.2f, key-frames %.2f, pyramid %.2f, preprocess %.2f\n",
-              stages["align"]["total_s"].get<double>(), stages["refine"]["total_s"].get<double>(),
-              stages["keyframe"]["total_s"].get<double>(), stages["pyramid"]["total_s"].get<double>(),
-              stages["preprocess"]["total_s"].get<double>());
-
+  std::printf("cnnslam run: %s\n%s", ended.c_str(), system::runSummary(slam, files, run).c_str());
   if (files.evaluation) {
-    const system::RunEvaluation& ev = *files.evaluation;
-    std::printf("%s", ev.printed.c_str());
-    for (const auto& r : ev.ate) {
+    for (const auto& r : files.evaluation->ate) {
       if (r.alignment == eval::Alignment::SE3) outcome.ate_se3_rmse_m = r.error_m.rmse;
       if (r.alignment == eval::Alignment::Sim3) outcome.ate_sim3_rmse_m = r.error_m.rmse;
     }
@@ -220,10 +181,7 @@ RunOutcome runPipeline(const RunArgs& args) {
     failed_output(e.what());
   }
   std::string list;
-  for (const std::string& name : written) {
-    if (!list.empty()) list += ", ";
-    list += name;
-  }
+  for (const std::string& name : written) list += (list.empty() ? "" : ", ") + name;
   std::printf("  wrote %s/{%s}\n", out.string().c_str(), list.c_str());
   if (!system::endedFine(ended)) throw Error("run " + ended);
   return outcome;

@@ -4,13 +4,14 @@
 // and, where the input has ground truth, eval.json and trajectory.svg into the output folder.
 #include <string>
 
+#include "cnnslam/io/open_input.h"
 #include "cnnslam/system/system.h"
 
 namespace cnnslam::app {
 
 struct RunArgs {
-  std::string dataset, video, calib, out;
-  int camera = -1, max_frames = -1;
+  io::InputSpec input;
+  std::string out;
   bool no_progress = false;
   bool overwrite = false;     // an --out holding files: cleared of an earlier run's outputs (else refused)
   bool anchor_to_gt = false;  // place the first frame at its ground-truth pose (evaluation convenience)

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <regex>
 #include <sstream>
@@ -74,6 +75,21 @@ TEST(ModelCard, ProjectCardsLoad) {
   EXPECT_EQ(c.channel_order, ChannelOrder::Bgr);
   EXPECT_EQ(c.class_names.size(), 20u);
   EXPECT_EQ(c.class_names[6], "traffic light");
+}
+
+TEST(ModelCard, WithNoneNamedEveryProjectCardIsListedInOrder) {
+  const std::vector<fs::path> all = modelCards({});
+  ASSERT_GE(all.size(), 2u);
+  EXPECT_TRUE(std::is_sorted(all.begin(), all.end()));
+  bool found = false;
+  for (const fs::path& c : all) {
+    EXPECT_EQ(c.extension(), ".yaml") << c;
+    found |= fs::equivalent(c, cardPath("pydnet-matterport.yaml"));
+  }
+  EXPECT_TRUE(found) << "the project's pydnet-matterport.yaml is not among " << all.size() << " cards";
+  const std::vector<fs::path> named = modelCards({cardPath("pydnet-matterport.yaml").string()});
+  ASSERT_EQ(named.size(), 1u);
+  EXPECT_TRUE(fs::equivalent(named[0], cardPath("pydnet-matterport.yaml")));
 }
 
 TEST(ModelCard, BadCardsNameFileAndField) {

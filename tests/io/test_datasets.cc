@@ -6,6 +6,7 @@
 
 #include "cnnslam/camera/camera_yaml.h"
 #include "cnnslam/io/frame_source.h"
+#include "cnnslam/io/open_input.h"
 #include "cnnslam/io/trajectory_tum.h"
 #include "cnnslam/util/error.h"
 #include "test_support.h"
@@ -282,4 +283,28 @@ TEST(SevenScenes, LoadsAllSixHundredFramesOfTheSharedSequence) {
     }
   }
   EXPECT_GT(valid_share_sum / ds->size(), 0.7) << "Kinect depth should be valid on most pixels";
+}
+
+TEST(OpenInput, ADatasetIsASourceWithItsFramesAndAVideoThatIsNotThereIsAClearError) {
+  test::TempDir dir;
+  makeTumFolder(dir / "tum", 64, 48);
+  io::InputSpec spec;
+  spec.dataset = (dir / "tum").string();
+  spec.max_frames = 3;
+  camera::saveCameraYaml(dir / "cam.yaml", camera::PinholeCamera(64, 48, 60, 60, 31.5, 23.5));
+  spec.calib = (dir / "cam.yaml").string();  // over the format's built-in 640x480 calibration
+  const io::OpenedInput in = io::openInput(spec);
+  ASSERT_NE(in.dataset, nullptr);
+  EXPECT_EQ(static_cast<const io::FrameSource*>(in.dataset), in.source.get());
+  EXPECT_EQ(in.dataset->size(), 3u);  // max_frames
+  EXPECT_EQ(in.describe, spec.dataset);
+  EXPECT_EQ(in.source->camera().width(), 64);
+  EXPECT_EQ(in.source->camera().fx(), 60);
+
+  io::InputSpec video;
+  video.video = (dir / "missing.mp4").string();
+  EXPECT_NE(errorOf([&] { io::openInput(video); }).find("missing.mp4"), std::string::npos);
+  io::InputSpec folder;
+  folder.dataset = (dir / "nothing").string();
+  EXPECT_NE(errorOf([&] { io::openInput(folder); }).find("nothing"), std::string::npos);
 }

@@ -121,3 +121,28 @@ TEST(AtomicFile, CopyReplacesAtomically) {
   EXPECT_EQ(slurp(dir / "b.txt"), "source");
   EXPECT_EQ(util::removeTempFiles(dir.path()), 0);
 }
+
+TEST(AtomicFile, AnOutputFileIsCheckedBeforeTheWork) {
+  cnnslam::test::TempDir dir;
+  EXPECT_NO_THROW(util::requireOutputFile(dir / "out.json"));
+  for (const fs::path& bad : {dir / "no_such_folder" / "out.json", dir.path()}) {
+    try {
+      util::requireOutputFile(bad);
+      FAIL() << bad << " must be refused";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(bad.string()), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(AtomicFile, TemporaryFoldersAreNewAndEmpty) {
+  const fs::path a = util::createTemporaryFolder("cnnslam_test_tmp_");
+  const fs::path b = util::createTemporaryFolder("cnnslam_test_tmp_");
+  EXPECT_NE(a, b);
+  for (const fs::path& p : {a, b}) {
+    EXPECT_TRUE(fs::is_directory(p));
+    EXPECT_TRUE(fs::is_empty(p));
+    EXPECT_EQ(p.filename().string().rfind("cnnslam_test_tmp_", 0), 0u) << p;
+    fs::remove(p);
+  }
+}

@@ -2,6 +2,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 
@@ -301,6 +302,19 @@ std::filesystem::path resolveModelCardPath(const std::string& card) {
     }
   }
   return p;
+}
+
+std::vector<fs::path> modelCards(const std::vector<std::string>& named) {
+  std::vector<fs::path> out;
+  for (const std::string& n : named) out.push_back(resolveModelCardPath(n));
+  if (!named.empty()) return out;
+  const fs::path dir = resolveModelCardPath("models");
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw Error(dir, "no models/ folder of cards found (name the cards)");
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().extension() == ".yaml") out.push_back(e.path());
+  std::sort(out.begin(), out.end());
+  return out;
 }
 
 }  // namespace cnnslam::cnn

@@ -60,6 +60,9 @@ ModelCard loadModelCard(const std::filesystem::path& card_file);
 // models/, an installed bin/cnnslam share/cnnslam/models/); else as given,
 // for loadModelCard to name in its error.
 std::filesystem::path resolveModelCardPath(const std::string& card);
+// The cards named (resolved as above), or, when none is named, every card (*.yaml) in the project's models/
+// folder, sorted. Throws cnnslam::Error when there is no such folder.
+std::vector<std::filesystem::path> modelCards(const std::vector<std::string>& named);
 // The same from YAML text; `card_path` is used for messages and to resolve relative weights.
 ModelCard parseModelCard(const std::string& yaml_text, const std::filesystem::path& card_path);
 

@@ -1,4 +1,4 @@
-cnnslam_module(eval SOURCES stats.cc ate.cc rpe.cc depth_metrics.cc depth_files.cc plot_svg.cc report.cc surface_metrics.cc
+cnnslam_module(eval SOURCES stats.cc ate.cc rpe.cc depth_metrics.cc depth_files.cc plot_svg.cc report.cc surface_metrics.cc file_reports.cc
   DEPS cnnslam_io cnnslam_data cnnslam_util ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
 # GCC 12 reports false -Wmaybe-uninitialized / -Warray-bounds inside Eigen's AVX-512 code, which
 # Eigen::umeyama instantiates.

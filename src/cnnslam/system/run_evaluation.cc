@@ -15,6 +15,7 @@
 #include "cnnslam/system/keyframe_maps.h"
 #include "cnnslam/system/model_builder.h"
 #include "cnnslam/util/error.h"
+#include "cnnslam/util/text.h"
 
 namespace cnnslam::system {
 
@@ -85,13 +86,6 @@ namespace {
 double secondsSince(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
-// printf into a std::string.
-template <typename... Args>
-void appendf(std::string& out, const char* format, Args... args) {
-  char buf[512];
-  std::snprintf(buf, sizeof buf, format, args...);
-  out += buf;
-}
 }  // namespace
 
 SurfaceEvaluation evaluateSurface(const SurfaceEvaluationSettings& a) {
@@ -135,17 +129,18 @@ SurfaceEvaluation evaluateSurface(const SurfaceEvaluationSettings& a) {
 
   SurfaceEvaluation out;
   std::string& p = out.printed;
-  appendf(p, "model %s: %zu points, into the ground-truth frame by the %s alignment of %s (%zu poses matched): "
+  util::appendf(p, "model %s: %zu points, into the ground-truth frame by the %s alignment of %s (%zu poses matched): "
              "scale %.4f, ATE rmse %.4f m\n",
           a.model.string().c_str(), points.size(), eval::toString(a.alignment).c_str(), a.trajectory.string().c_str(),
           ate.num_matched, ate.transform.scale, ate.error_m.rmse);
-  appendf(p, "reference: %zu points (%.0f mm voxels) from the depth of %zu frames (every %d, depth %.1f-%.1f m",
+  util::appendf(p, "reference: %zu points (%.0f mm voxels) from the depth of %zu frames (every %d, depth %.1f-%.1f m",
           reference.points_w.size(), 1000 * rs.voxel_m, reference.frames_used, rs.frame_stride, rs.min_depth_m,
           rs.max_depth_m);
-  if (reference.frames_without_pose > 0) appendf(p, "; %zu without a pose left out", reference.frames_without_pose);
+  if (reference.frames_without_pose > 0)
+    util::appendf(p, "; %zu without a pose left out", reference.frames_without_pose);
   p += ")\n" + eval::formatSurfaceTable(m);
   const double total_s = secondsSince(start);
-  appendf(p, "time: %.2f s (inputs and alignment %.2f s, reference %.2f s, nearest neighbours %.2f s)\n", total_s,
+  util::appendf(p, "time: %.2f s (inputs and alignment %.2f s, reference %.2f s, nearest neighbours %.2f s)\n", total_s,
           read_s, reference_s, m.seconds);
 
   nlohmann::json alignment_json = ate.transform.toJson();

@@ -4,6 +4,9 @@
 
 #include <atomic>
 #include <cctype>
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <iterator>
 #include <vector>
@@ -148,6 +151,22 @@ void requireDirectory(const fs::path& dir, const std::string& what) {
   std::error_code ec;
   if (!fs::exists(dir, ec)) throw Error(dir, what + " does not exist");
   if (!fs::is_directory(dir, ec)) throw Error(dir, what + " is not a folder");
+}
+
+void requireOutputFile(const fs::path& file) {
+  checkParent(file);
+  std::error_code ec;
+  if (fs::is_directory(file, ec)) throw Error(file, "is a folder, expected a file name");
+}
+
+fs::path createTemporaryFolder(const std::string& prefix) {
+  std::error_code ec;
+  const fs::path base = fs::temp_directory_path(ec);
+  if (ec) throw Error("no temporary folder: " + ec.message());
+  std::string name = (base / (prefix + "XXXXXX")).string();
+  if (!::mkdtemp(name.data()))
+    throw Error(base, "cannot create a temporary folder: " + std::string(std::strerror(errno)));
+  return name;
 }
 
 }  // namespace cnnslam::util

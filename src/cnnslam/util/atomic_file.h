@@ -37,5 +37,11 @@ std::string readTextFile(const std::filesystem::path& path, const std::string& w
 
 // Throws cnnslam::Error unless `dir` exists and is a directory.
 void requireDirectory(const std::filesystem::path& dir, const std::string& what = "output folder");
+// Before the work whose result goes to `file`: throws cnnslam::Error naming it unless its folder exists and it
+// is not itself a folder, so that a long computation never ends in an output that cannot be written.
+void requireOutputFile(const std::filesystem::path& file);
+// A new, empty folder of a unique name under the system's temporary folder (mkdtemp): PREFIX followed by six
+// random characters. Throws cnnslam::Error when it cannot be made.
+std::filesystem::path createTemporaryFolder(const std::string& prefix);
 
 }  // namespace cnnslam::util

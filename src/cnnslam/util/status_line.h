@@ -7,7 +7,7 @@
 #include <mutex>
 #include <string>
 
-namespace cnnslam::app {
+namespace cnnslam::util {
 
 // The terminal's one status line (stderr). Thread-safe: log lines come from the workers too.
 class StatusLine {
@@ -50,4 +50,4 @@ class Progress {
   std::chrono::steady_clock::time_point start_, last_;
 };
 
-}  // namespace cnnslam::app
+}  // namespace cnnslam::util

@@ -1,4 +1,4 @@
-#include "progress.h"
+#include "cnnslam/util/status_line.h"
 
 #include <spdlog/sinks/base_sink.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
@@ -7,7 +7,7 @@
 #include <cstdio>
 #include <memory>
 
-namespace cnnslam::app {
+namespace cnnslam::util {
 namespace {
 
 // Forwards to the terminal sink, each message with the status line out of the way.
@@ -97,4 +97,4 @@ void Progress::finish() {
   shown_ = false;
 }
 
-}  // namespace cnnslam::app
+}  // namespace cnnslam::util
