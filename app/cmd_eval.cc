@@ -61,7 +61,10 @@ void runSurface(SurfaceArgs a, const std::string& json_path) {
 void registerEval(CLI::App& root) {
   CLI::App* eval = root.add_subcommand("eval", "Evaluate trajectories (ATE, RPE) and depth maps against ground truth");
   eval->require_subcommand(1);
-  auto json_path = std::make_shared<std::string>();  // one subcommand runs: they share it
+  // One subcommand runs (require_subcommand(1)), and an option writes its variable only when given: the
+  // subcommands' --json can share one string (none of them may capture a default into it).
+  auto json_path = std::make_shared<std::string>();
+  auto plot_path = std::make_shared<std::string>();
 
   auto ate_args = std::make_shared<eval::AteFileSettings>();
   CLI::App* ate = eval->add_subcommand(
@@ -76,13 +79,18 @@ void registerEval(CLI::App& root) {
   ate->add_option("--max-dt", ate_args->max_dt_s, "largest timestamp difference of associated poses, seconds")
       ->capture_default_str();
   ate->add_option("--json", *json_path, "write the results (with per-pose errors) as JSON");
-  ate->add_option("--plot", ate_args->plot,
+  ate->add_option("--plot", *plot_path,
                   "write a top-view SVG of ground truth and the aligned estimate (sim3 with --align all)");
-  ate->callback([ate_args, json_path] {
+  ate->callback([ate_args, json_path, plot_path] {
     checkOutputPath(*json_path);
-    checkOutputPath(ate_args->plot);
-    report(eval::evaluateAteFiles(*ate_args), *json_path);
-    if (!ate_args->plot.empty()) std::cout << "wrote " << ate_args->plot << "\n";
+    checkOutputPath(*plot_path);
+    ate_args->plot = !plot_path->empty();
+    const eval::FileReport r = eval::evaluateAteFiles(*ate_args);
+    report(r, *json_path);
+    if (ate_args->plot) {
+      util::writeTextAtomic(*plot_path, r.plot_svg);
+      std::cout << "wrote " << *plot_path << "\n";
+    }
   });
 
   auto rpe_args = std::make_shared<eval::RpeFileSettings>();

@@ -36,10 +36,7 @@ void registerInfo(CLI::App& root) {
                 last.timestamp_s - first.timestamp_s);
     if (dataset->hasGroundTruth()) {
       const auto gt = dataset->groundTruth();
-      double length = 0;
-      for (size_t i = 1; i < gt.size(); ++i)
-        length += (gt[i].T_w_c.translation() - gt[i - 1].T_w_c.translation()).norm();
-      std::printf("ground truth: %zu poses, path length %.2f m\n", gt.size(), length);
+      std::printf("ground truth: %zu poses, path length %.2f m\n", gt.size(), data::pathLength(gt));
     }
     if (!args->export_gt.empty()) {
       if (!dataset->hasGroundTruth()) throw Error(args->dataset, "--export-gt: the dataset has no ground truth");

@@ -165,7 +165,7 @@ RunOutcome runPipeline(const RunArgs& args) {
   outcome.lost_frames = stats.lost_frames;
   outcome.fps = wall_s > 0 ? stats.frames / wall_s : 0.0;
   outcome.ended = ended;
-  std::printf("cnnslam run: %s\n%s", ended.c_str(), system::runSummary(slam, files, run).c_str());
+  std::printf("cnnslam run: %s\n%s", ended.c_str(), system::runSummary(slam, files, run, wall_s).c_str());
   if (files.evaluation) {
     for (const auto& r : files.evaluation->ate) {
       if (r.alignment == eval::Alignment::SE3) outcome.ate_se3_rmse_m = r.error_m.rmse;

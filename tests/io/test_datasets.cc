@@ -307,4 +307,8 @@ TEST(OpenInput, ADatasetIsASourceWithItsFramesAndAVideoThatIsNotThereIsAClearErr
   io::InputSpec folder;
   folder.dataset = (dir / "nothing").string();
   EXPECT_NE(errorOf([&] { io::openInput(folder); }).find("nothing"), std::string::npos);
+  // Exactly one input: nothing named is not "the first camera", and two named are not "the dataset".
+  EXPECT_NE(errorOf([&] { io::openInput(io::InputSpec{}); }).find("none given"), std::string::npos);
+  spec.camera = 0;
+  EXPECT_NE(errorOf([&] { io::openInput(spec); }).find("2 given"), std::string::npos);
 }

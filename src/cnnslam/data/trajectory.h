@@ -13,4 +13,12 @@ struct StampedPose {
 
 using Trajectory = std::vector<StampedPose>;
 
+// The length of the camera's path, frame to frame (in the trajectory's units).
+inline double pathLength(const Trajectory& trajectory) {
+  double length = 0;
+  for (size_t i = 1; i < trajectory.size(); ++i)
+    length += (trajectory[i].T_w_c.translation() - trajectory[i - 1].T_w_c.translation()).norm();
+  return length;
+}
+
 }  // namespace cnnslam::data

@@ -1,8 +1,6 @@
 // `cnnslam eval`'s evaluations on files (see file_reports.h).
 #include "cnnslam/eval/file_reports.h"
 
-#include <cstdio>
-
 #include "cnnslam/eval/ate.h"
 #include "cnnslam/eval/depth_files.h"
 #include "cnnslam/eval/depth_metrics.h"
@@ -30,12 +28,12 @@ FileReport evaluateAteFiles(const AteFileSettings& a) {
   report.printed = formatAteTable(results);
   report.json = {{"gt", a.gt}, {"est", a.est}, {"max_dt_s", a.max_dt_s}, {"results", nlohmann::json::object()}};
   for (const auto& r : results) report.json["results"][toString(r.alignment)] = r.toJson(true);
-  if (!a.plot.empty()) {
+  if (a.plot) {
     const AteResult& shown = results.back();
-    char title[160];
-    std::snprintf(title, sizeof title, "ATE %s: RMSE %.4f m over %zu poses", toString(shown.alignment).c_str(),
-                  shown.error_m.rmse, shown.num_matched);
-    writeTrajectoryPlotSvg(a.plot, shown, gt, title);
+    report.plot_svg = trajectoryPlotSvg(shown, gt,
+                                        util::formatf("ATE %s: RMSE %.4f m over %zu poses",
+                                                      toString(shown.alignment).c_str(), shown.error_m.rmse,
+                                                      shown.num_matched));
   }
   return report;
 }

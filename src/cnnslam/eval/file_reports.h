@@ -12,13 +12,15 @@ struct FileReport {
   std::string printed;                // the table(s), for a terminal
   nlohmann::json json;                // what --json writes
   std::vector<std::string> warnings;  // e.g. ground-truth depth images without valid depth
+  std::string plot_svg;               // ATE with a plot asked for: the picture
 };
 
-// TUM-format trajectories. `align`: none, se3, sim3 or all. With `plot`, a top view of the ground truth and
-// the aligned estimate is written there as SVG (with all alignments, Sim(3): monocular estimates have no scale).
+// TUM-format trajectories. `align`: none, se3, sim3 or all. With `plot`, plot_svg is a top view of the ground
+// truth and the aligned estimate (with all alignments, Sim(3): monocular estimates have no scale).
 struct AteFileSettings {
-  std::string gt, est, align = "all", plot;
+  std::string gt, est, align = "all";
   double max_dt_s = 0.02;
+  bool plot = false;
 };
 FileReport evaluateAteFiles(const AteFileSettings& settings);
 

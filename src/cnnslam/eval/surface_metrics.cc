@@ -13,6 +13,7 @@
 
 #include "cnnslam/io/frame_source.h"
 #include "cnnslam/util/error.h"
+#include "cnnslam/util/text.h"
 
 namespace cnnslam::eval {
 
@@ -422,33 +423,19 @@ std::vector<Eigen::Vector3f> transformPoints(const std::vector<Eigen::Vector3f>&
 }
 
 std::string formatSurfaceTable(const SurfaceMetrics& m) {
-  const auto dist = [&](double d) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%s%.3f", m.atCap(d) ? ">= " : "", d);
-    return std::string(buf);
-  };
-  std::string out;
-  char line[256];
-  std::snprintf(line, sizeof line, "points %zu, reference points %zu\n", m.points, m.reference_points);
-  out += line;
+  const auto dist = [&](double d) { return util::formatf("%s%.3f", m.atCap(d) ? ">= " : "", d); };
+  std::string out = util::formatf("points %zu, reference points %zu\n", m.points, m.reference_points);
   out += "within";
-  for (std::size_t i = 0; i < m.within_m.size(); ++i) {
-    std::snprintf(line, sizeof line, "  %.0f cm: %5.1f %%", 100 * m.within_m[i], 100 * m.within_share[i]);
-    out += line;
-  }
+  for (std::size_t i = 0; i < m.within_m.size(); ++i)
+    util::appendf(out, "  %.0f cm: %5.1f %%", 100 * m.within_m[i], 100 * m.within_share[i]);
   out += "\n";
-  std::snprintf(line, sizeof line, "distance m: median %s, p90 %s, max %s; further than %.2f m: %.2f %%\n",
+  util::appendf(out, "distance m: median %s, p90 %s, max %s; further than %.2f m: %.2f %%\n",
                 dist(m.median_m).c_str(), dist(m.p90_m).c_str(), dist(m.max_m).c_str(), m.far_m, 100 * m.far_share);
-  out += line;
-  if (m.beyond_cap > 0) {
-    std::snprintf(line, sizeof line, "%zu points (%.2f %%) have no reference point within the %.2f m search cap\n",
-                  m.beyond_cap, 100.0 * static_cast<double>(m.beyond_cap) / static_cast<double>(m.points),
-                  m.search_cap_m);
-    out += line;
-  }
-  std::snprintf(line, sizeof line, "completeness: %.1f %% of reference points have a point within %.0f cm\n",
+  if (m.beyond_cap > 0)
+    util::appendf(out, "%zu points (%.2f %%) have no reference point within the %.2f m search cap\n", m.beyond_cap,
+                  100.0 * static_cast<double>(m.beyond_cap) / static_cast<double>(m.points), m.search_cap_m);
+  util::appendf(out, "completeness: %.1f %% of reference points have a point within %.0f cm\n",
                 100 * m.completeness_share, 100 * m.completeness_m);
-  out += line;
   return out;
 }
 

@@ -3,10 +3,15 @@
 #include <optional>
 
 #include "cnnslam/io/video_source.h"
+#include "cnnslam/util/error.h"
 
 namespace cnnslam::io {
 
 OpenedInput openInput(const InputSpec& spec) {
+  const int given = !spec.dataset.empty() + !spec.video.empty() + (spec.camera >= 0);
+  if (given != 1)
+    throw Error(std::string("the input: name one of a dataset folder, a video file or a camera device (") +
+                (given == 0 ? "none" : std::to_string(given)) + " given)");
   OpenedInput in;
   std::optional<std::string> calib;
   if (!spec.calib.empty()) calib = spec.calib;

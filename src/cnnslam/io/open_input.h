@@ -20,7 +20,7 @@ struct OpenedInput {
   std::string describe;        // for messages and run.json: the dataset's folder, else the source's own words
 };
 
-// Throws cnnslam::Error naming the file or device that cannot be opened.
+// Throws cnnslam::Error naming the file or device that cannot be opened, and unless exactly one is named.
 OpenedInput openInput(const InputSpec& spec);
 
 }  // namespace cnnslam::io

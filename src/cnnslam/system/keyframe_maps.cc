@@ -10,6 +10,7 @@
 #include "cnnslam/image/depth_colour.h"
 #include "cnnslam/io/image_io.h"
 #include "cnnslam/util/atomic_file.h"
+#include "cnnslam/util/text.h"
 
 namespace cnnslam::system {
 namespace fs = std::filesystem;
@@ -116,11 +117,9 @@ nlohmann::json KeyframeMaps::evaluate(const std::map<int, cv::Mat>& gt_depth_by_
     for (int s = 0; s < 2; ++s) {
       if (acc[e][s].frames() == 0) continue;
       j[names[e]][scales[s]] = acc[e][s].toJson();
-      char line[160];
-      std::snprintf(line, sizeof line, "%-10s  %-23s  %10zu  %6.1f%%  %6.1f%%  %7.3f\n", names[e],
+      util::appendf(t, "%-10s  %-23s  %10zu  %6.1f%%  %6.1f%%  %7.3f\n", names[e],
                     s == 0 ? "run (Sim3 fit)" : "per key-frame median", acc[e][s].frames(),
                     100 * acc[e][s].meanCorrectShare(), 100 * acc[e][s].meanDensity(), acc[e][s].meanAbsRel());
-      t += line;
     }
   if (table) *table = t;
   return j;

@@ -28,7 +28,7 @@ namespace {
 
 void appendRow(std::string& s, const char* name, const eval::DepthMetricsAccumulator& a) {
   util::appendf(s, "%-22s %6zu %10.1f%% %9.1f%% %9.3f %9.3f\n", name, a.frames(), 100 * a.meanCorrectShare(),
-          100 * a.meanDensity(), a.meanAbsRel(), a.meanRmseM());
+                100 * a.meanDensity(), a.meanAbsRel(), a.meanRmseM());
 }
 
 }  // namespace
@@ -139,9 +139,9 @@ PredictionRun runPrediction(const PredictionSettings& a) {
   if (segmenter) report["segmenter"] = segmenter->card().name;
   if (card_scale.frames() > 0) {
     util::appendf(run.printed, "depth accuracy of %s over %zu frames (correct = within 10%% of ground truth)\n",
-            card.name.c_str(), card_scale.frames());
+                  card.name.c_str(), card_scale.frames());
     util::appendf(run.printed, "%-22s %6s %11s %10s %9s %9s\n", "scale", "frames", "correct", "density", "abs-rel",
-            "rmse_m");
+                  "rmse_m");
     appendRow(run.printed, card.isMetric() ? "card (metric, eq. 5)" : "card (nominal)", card_scale);
     appendRow(run.printed, "best per frame (bound)", best_scale);
     report["accuracy"] = {{"card_scale", card_scale.toJson()}, {"best_per_frame_scale", best_scale.toJson()}};
@@ -150,6 +150,5 @@ PredictionRun runPrediction(const PredictionSettings& a) {
   run.frames = done;
   return run;
 }
-
 
 }  // namespace cnnslam::system

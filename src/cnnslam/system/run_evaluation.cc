@@ -46,12 +46,9 @@ RunEvaluation evaluateRun(const System& system, io::Dataset& dataset) {
   }
   if (out.ate.empty()) return out;
   out.printed = eval::formatAteTable(out.ate);
-  if (out.ate_rmse_m_odometry.contains("sim3")) {
-    char line[128];
-    std::snprintf(line, sizeof line, "odometry alone (before the pose graph): ATE Sim(3) %.3f m\n",
+  if (out.ate_rmse_m_odometry.contains("sim3"))
+    util::appendf(out.printed, "odometry alone (before the pose graph): ATE Sim(3) %.3f m\n",
                   out.ate_rmse_m_odometry["sim3"].get<double>());
-    out.printed += line;
-  }
   // Key-frame depth accuracy (monocular): a relative map is brought to metres by the trajectory's Sim(3)
   // scale, one number for the whole run.
   if (system.monocular() && dataset.hasDepth()) {
@@ -69,15 +66,12 @@ RunEvaluation evaluateRun(const System& system, io::Dataset& dataset) {
     ev["keyframe_depth"] = system.keyframeMaps().evaluate(gt_depth, map_to_metric, &table);
     out.printed += table;
     ev["global_model"] = system.model().evaluate(gt_depth, map_to_metric);
-    if (!ev["global_model"].is_null()) {
-      char line[200];
-      std::snprintf(line, sizeof line,
+    if (!ev["global_model"].is_null())
+      util::appendf(out.printed,
                     "global model projected into the key-frames, within 10%% of ground truth: %.1f%% (run scale), "
                     "%.1f%% (per key-frame median scale)\n",
                     100 * ev["global_model"]["within_10_percent_share"].get<double>(),
                     100 * ev["global_model"]["within_10_percent_share_keyframe_median_scale"].get<double>());
-      out.printed += line;
-    }
   }
   return out;
 }
@@ -129,19 +123,20 @@ SurfaceEvaluation evaluateSurface(const SurfaceEvaluationSettings& a) {
 
   SurfaceEvaluation out;
   std::string& p = out.printed;
-  util::appendf(p, "model %s: %zu points, into the ground-truth frame by the %s alignment of %s (%zu poses matched): "
-             "scale %.4f, ATE rmse %.4f m\n",
-          a.model.string().c_str(), points.size(), eval::toString(a.alignment).c_str(), a.trajectory.string().c_str(),
-          ate.num_matched, ate.transform.scale, ate.error_m.rmse);
+  util::appendf(p,
+                "model %s: %zu points, into the ground-truth frame by the %s alignment of %s (%zu poses matched): "
+                "scale %.4f, ATE rmse %.4f m\n",
+                a.model.string().c_str(), points.size(), eval::toString(a.alignment).c_str(),
+                a.trajectory.string().c_str(), ate.num_matched, ate.transform.scale, ate.error_m.rmse);
   util::appendf(p, "reference: %zu points (%.0f mm voxels) from the depth of %zu frames (every %d, depth %.1f-%.1f m",
-          reference.points_w.size(), 1000 * rs.voxel_m, reference.frames_used, rs.frame_stride, rs.min_depth_m,
-          rs.max_depth_m);
+                reference.points_w.size(), 1000 * rs.voxel_m, reference.frames_used, rs.frame_stride, rs.min_depth_m,
+                rs.max_depth_m);
   if (reference.frames_without_pose > 0)
     util::appendf(p, "; %zu without a pose left out", reference.frames_without_pose);
   p += ")\n" + eval::formatSurfaceTable(m);
   const double total_s = secondsSince(start);
   util::appendf(p, "time: %.2f s (inputs and alignment %.2f s, reference %.2f s, nearest neighbours %.2f s)\n", total_s,
-          read_s, reference_s, m.seconds);
+                read_s, reference_s, m.seconds);
 
   nlohmann::json alignment_json = ate.transform.toJson();
   alignment_json["alignment"] = eval::toString(a.alignment);

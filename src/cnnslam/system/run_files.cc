@@ -143,32 +143,32 @@ nlohmann::json runJson(const System& slam, const RunFiles& files, const std::str
   return run;
 }
 
-std::string runSummary(const System& system, const RunFiles& files, const nlohmann::json& run) {
+std::string runSummary(const System& system, const RunFiles& files, const nlohmann::json& run, double wall_s) {
   std::string p;
   if (run.contains("global_model") && files.model_error.empty()) {
-    const nlohmann::json& m = run["global_model"];
-    util::appendf(p, "  global model: %zu points from %d key-frames (%zu seen by several)", m["points"].get<size_t>(),
-                  m["keyframes"].get<int>(), m["multi_view_points"].get<size_t>());
-    if (m.contains("mesh")) util::appendf(p, "; mesh: %zu triangles", m["mesh"]["triangles"].get<size_t>());
+    const nlohmann::json& m = run.at("global_model");
+    util::appendf(p, "  global model: %zu points from %d key-frames (%zu seen by several)",
+                  m.at("points").get<size_t>(), m.at("keyframes").get<int>(), m.at("multi_view_points").get<size_t>());
+    if (m.contains("mesh")) util::appendf(p, "; mesh: %zu triangles", m.at("mesh").at("triangles").get<size_t>());
     if (m.contains("semantic"))
       util::appendf(p, "; %.1f%% of multi-view points keep one label across key-frames",
-                    100 * m["semantic"]["consistent_label_share"].get<double>());
+                    100 * m.at("semantic").at("consistent_label_share").get<double>());
     p += "\n";
   }
   const OdometryStats& stats = system.stats();
-  const nlohmann::json& timing = run["timing"];
-  const nlohmann::json& stages = timing["stages"];
+  const nlohmann::json& timing = run.at("timing");
+  const nlohmann::json& stages = timing.at("stages");
   util::appendf(p, "  key-frame depth: %s\n", system.depthDescription().c_str());
   util::appendf(p, "  frames %d, key-frames %d, lost %d, recoveries %d, relocalisations %d, re-initialisations %d\n",
                 stats.frames, stats.keyframes, stats.lost_frames, stats.recoveries, stats.relocalisations,
                 stats.reinitialisations);
   util::appendf(p, "  %.1f fps overall (%.2f s); tracking median %.2f ms/frame; peak memory %.0f MiB\n",
-                timing["fps"].get<double>(), timing["wall_s"].get<double>(), timing["tracking_ms_median"].get<double>(),
+                wall_s > 0 ? stats.frames / wall_s : 0.0, wall_s, timing.at("tracking_ms_median").get<double>(),
                 util::peakMemoryMib());
   util::appendf(p, "  time per stage (s): align %.2f, refine %.2f, key-frames %.2f, pyramid %.2f, preprocess %.2f\n",
-                stages["align"]["total_s"].get<double>(), stages["refine"]["total_s"].get<double>(),
-                stages["keyframe"]["total_s"].get<double>(), stages["pyramid"]["total_s"].get<double>(),
-                stages["preprocess"]["total_s"].get<double>());
+                stages.at("align").at("total_s").get<double>(), stages.at("refine").at("total_s").get<double>(),
+                stages.at("keyframe").at("total_s").get<double>(), stages.at("pyramid").at("total_s").get<double>(),
+                stages.at("preprocess").at("total_s").get<double>());
   if (files.evaluation) p += files.evaluation->printed;
   return p;
 }

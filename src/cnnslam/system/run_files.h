@@ -52,8 +52,8 @@ std::string endingAfterFiles(const std::string& ended, const RunFiles& files);
 // the evaluation's ATE or why there is none.
 nlohmann::json runJson(const System& system, const RunFiles& files, const std::string& input, const std::string& ended);
 
-// What a front end prints at the end of a run, from its run.json (with "timing" filled in): how it ended, the
-// global model, the key-frame depth, the counts, the speed and the time per stage, then the evaluation's tables.
-std::string runSummary(const System& system, const RunFiles& files, const nlohmann::json& run);
+// What a front end prints at the end of a run, after its ending: the global model (from runJson()'s `run`), the
+// key-frame depth, the counts, the speed over `wall_s` seconds and the time per stage, then the evaluation's tables.
+std::string runSummary(const System& system, const RunFiles& files, const nlohmann::json& run, double wall_s);
 
 }  // namespace cnnslam::system
