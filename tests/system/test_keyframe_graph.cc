@@ -281,6 +281,42 @@ TEST(KeyframeGraph, BundleAdjustmentRemovesMostOfADriftInRotationAndDirectionOfT
   EXPECT_NEAR(against_network[against_network.size() / 2], std::log(1 / 1.25), 0.02) << "the network's 25%";
 }
 
+TEST(KeyframeGraph, TheBundleSigmasFollowTheFeatureImagesFocalLength) {
+  // An exact odometry, which the bundle's edges (ORB on renders) pull off. Their sigmas hold at
+  // bundle_sigma_focal_px: at the feature images' own focal length they are the configured ones (the same
+  // graph as with the scaling off, to the bit); with a reference four times that focal length they are four
+  // times as loose, and the bundle pulls the exact poses less far (measured: 0.58 -> 0.31 degrees on average).
+  const std::vector<geometry::SE3> odometry = driftedPoses(orbit(), 0.0);
+  const double feature_fx =
+      orbit().camera.fx() * orbit().views[0].gray8_detail.cols / static_cast<double>(orbit().camera.width());
+  const auto run = [&](double focal_px) {
+    system::KeyframeGraphSettings settings;
+    settings.bundle_sigma_focal_px = focal_px;
+    settings.view_candidates = 0;  // the exact tracking edges and the bundle's alone
+    settings.loop_closure = false;
+    settings.feature_rotations = false;
+    system::KeyframeGraph graph(orbit().camera, 4, tracking::TrackerSettings{}, tracking::SelectionSettings{}, settings);
+    feed(graph, orbit(), odometry);
+    EXPECT_GT(graph.stats().bundle_edges, 20) << "the test needs bundle edges";
+    return graph.keyframePoses();
+  };
+  const auto pull_deg = [&](const std::map<int, geometry::Sim3>& poses) {
+    double sum = 0;
+    for (const auto& [id, S] : poses)
+      sum += angleDeg(S.so3() * orbit().views[static_cast<std::size_t>(id)].T_w_c.so3().inverse());
+    return sum / static_cast<double>(poses.size());
+  };
+  const auto off = run(0), same = run(feature_fx), looser = run(4 * feature_fx);
+  ASSERT_EQ(off.size(), same.size());
+  for (const auto& [id, S] : off) {
+    EXPECT_EQ(S.translation(), same.at(id).translation()) << "key-frame " << id;
+    EXPECT_EQ(S.so3().matrix(), same.at(id).so3().matrix()) << "key-frame " << id;
+  }
+  std::printf("the bundle pulls the exact odometry %.3f deg off on average at its sigmas, %.3f deg at four times them\n",
+              pull_deg(off), pull_deg(looser));
+  EXPECT_LT(pull_deg(looser), 0.8 * pull_deg(off));
+}
+
 TEST(KeyframeGraph, WithMeasuredInformationAnExactOdometryStaysWhereItIs) {
   // Every edge weighted by its measurement's own information: the odometry is exact here and the tracker
   // knows it (exact depth), so the bundle's and the views' edges must not pull it away.

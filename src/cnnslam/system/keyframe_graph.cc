@@ -609,11 +609,12 @@ int KeyframeGraph::bundleEdges(const Node& k, const loop::LoopDetector::Features
     if (!e.loop) ++window_edges;
   const double share =
       settings_.bundle_share_information && window_edges > 1 ? std::sqrt(static_cast<double>(window_edges)) : 1.0;
+  const double resolution = settings_.bundle_sigma_focal_px > 0 ? settings_.bundle_sigma_focal_px / cam.fx() : 1.0;
   for (const auto& e : pending) {
     addEdge(*nodes_.at(ids[static_cast<std::size_t>(e.a)]), k, e.S_j_k,
-            e.loop ? settings_.loop_sigma_translation : share * settings_.bundle_sigma_translation,
-            e.loop ? settings_.loop_sigma_rotation : share * settings_.bundle_sigma_rotation, settings_.bundle_sigma_log_scale, true,
-            e.information);
+            e.loop ? settings_.loop_sigma_translation : share * resolution * settings_.bundle_sigma_translation,
+            e.loop ? settings_.loop_sigma_rotation : share * resolution * settings_.bundle_sigma_rotation,
+            settings_.bundle_sigma_log_scale, true, e.information);
     ++edges;
     if (e.loop) ++loop_edges;
   }

@@ -81,6 +81,7 @@ std::vector<std::pair<std::string, Field>> fields(SystemConfig& c) {
       {"graph.bundle_share_information", &g.bundle_share_information},
       {"graph.bundle_sigma_translation", &g.bundle_sigma_translation},
       {"graph.bundle_sigma_rotation", &g.bundle_sigma_rotation},
+      {"graph.bundle_sigma_focal_px", &g.bundle_sigma_focal_px},
       {"graph.bundle_sigma_log_scale", &g.bundle_sigma_log_scale},
       {"graph.bundle_sigma_px", &g.bundle.sigma_px},
       {"graph.bundle_sigma_log_depth", &g.bundle.sigma_log_depth},
