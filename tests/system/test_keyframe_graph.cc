@@ -10,6 +10,7 @@
 
 #include <cmath>
 #include <functional>
+#include <limits>
 
 #include "cnnslam/system/keyframe_graph.h"
 #include "cnnslam/util/error.h"
@@ -315,6 +316,20 @@ TEST(KeyframeGraph, TheBundleSigmasFollowTheFeatureImagesFocalLength) {
   std::printf("the bundle pulls the exact odometry %.3f deg off on average at its sigmas, %.3f deg at four times them\n",
               pull_deg(off), pull_deg(looser));
   EXPECT_LT(pull_deg(looser), 0.8 * pull_deg(off));
+  // Features finer than the reference leave the sigmas as set.
+  const auto finer = run(feature_fx / 4);
+  for (const auto& [id, S] : off) EXPECT_EQ(S.so3().matrix(), finer.at(id).so3().matrix()) << "key-frame " << id;
+}
+
+TEST(KeyframeGraph, ABundleReferenceFocalLengthThatIsNoneIsRefused) {
+  for (const double bad : {-1.0, 0.5, std::numeric_limits<double>::infinity(), std::nan("")}) {
+    system::KeyframeGraphSettings settings;
+    settings.bundle_sigma_focal_px = bad;
+    EXPECT_THROW(system::KeyframeGraph(orbit().camera, 4, tracking::TrackerSettings{}, tracking::SelectionSettings{},
+                                       settings),
+                 Error)
+        << bad;
+  }
 }
 
 TEST(KeyframeGraph, WithMeasuredInformationAnExactOdometryStaysWhereItIs) {

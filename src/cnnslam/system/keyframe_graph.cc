@@ -130,6 +130,9 @@ KeyframeGraph::KeyframeGraph(const camera::PinholeCamera& camera, int pyramid_le
     throw Error("key-frame graph: feature_rotation_neighbours must not be negative");
   if (!(settings_.feature_sigma_rotation > 0 && settings_.rotation_edge_sigma_loose > 0))
     throw Error("key-frame graph: feature_sigma_rotation and rotation_edge_sigma_loose must be positive");
+  if (!(settings_.bundle_sigma_focal_px == 0 ||
+        (settings_.bundle_sigma_focal_px >= 1 && std::isfinite(settings_.bundle_sigma_focal_px))))
+    throw Error("key-frame graph: bundle_sigma_focal_px must be 0 (off) or a focal length of at least 1 px");
   if (levels_ < 1) throw Error("key-frame graph: pyramid_levels must be at least 1");
   worker_.emplace("key-frame graph", settings_.queue_capacity, [this](publish::KeyframeReport& r) { work(r); });
 }
@@ -609,7 +612,9 @@ int KeyframeGraph::bundleEdges(const Node& k, const loop::LoopDetector::Features
     if (!e.loop) ++window_edges;
   const double share =
       settings_.bundle_share_information && window_edges > 1 ? std::sqrt(static_cast<double>(window_edges)) : 1.0;
-  const double resolution = settings_.bundle_sigma_focal_px > 0 ? settings_.bundle_sigma_focal_px / cam.fx() : 1.0;
+  // Looser for coarser features, never tighter than set (see bundle_sigma_focal_px).
+  const double resolution =
+      settings_.bundle_sigma_focal_px > 0 ? std::max(1.0, settings_.bundle_sigma_focal_px / cam.fx()) : 1.0;
   for (const auto& e : pending) {
     addEdge(*nodes_.at(ids[static_cast<std::size_t>(e.a)]), k, e.S_j_k,
             e.loop ? settings_.loop_sigma_translation : share * resolution * settings_.bundle_sigma_translation,

@@ -115,8 +115,11 @@ struct KeyframeGraphSettings {
   double bundle_sigma_translation = 0.01, bundle_sigma_rotation = 0.005, bundle_sigma_log_scale = 1.0;
   // The two sigmas above hold for features on images of this focal length (px; 7-Scenes' 640x480, where
   // they were set). A feature's position measures a direction to within sigma_px / f, and so does the pose a
-  // window of them gives: on images of focal length f the sigmas are taken bundle_sigma_focal_px / f times
-  // (the 320x240 renders, f = 262.5: 2.2 times looser). 0: as they are, whatever the images.
+  // window of them gives: on images of a shorter focal length f the sigmas are taken bundle_sigma_focal_px / f
+  // times (the 320x240 renders, f = 262.5: 2.2 times looser). Never tighter than set: what they hold besides
+  // the features' resolution (depth bias, calibration) does not shrink with f, and no finer camera has been
+  // measured. The features' rotation edges (feature_sigma_rotation) would follow the same rule, but on the
+  // renders they do not fire, so nothing measures it. 0: as they are, whatever the images.
   double bundle_sigma_focal_px = 585.0;
   // A window's edges to the new key-frame all come from one solution: taken as independent, n of them weigh
   // it n times. So each gets sqrt(n) times the sigmas above, and the window counts once (the measured
