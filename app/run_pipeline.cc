@@ -157,13 +157,14 @@ RunOutcome runPipeline(const RunArgs& args) {
   run["anchored_to_ground_truth"] = args.anchor_to_gt;
   run["timing"]["wall_s"] = wall_s;
   run["timing"]["cpu_s"] = cpu_s;  // all threads, the run itself (the evaluation after it not counted)
-  run["timing"]["fps"] = wall_s > 0 ? stats.frames / wall_s : 0.0;
+  const double fps = wall_s > 0 ? stats.frames / wall_s : 0.0;
+  run["timing"]["fps"] = fps;
 
   RunOutcome outcome;
   outcome.frames = stats.frames;
   outcome.keyframes = stats.keyframes;
   outcome.lost_frames = stats.lost_frames;
-  outcome.fps = wall_s > 0 ? stats.frames / wall_s : 0.0;
+  outcome.fps = fps;
   outcome.ended = ended;
   std::printf("cnnslam run: %s\n%s", ended.c_str(), system::runSummary(slam, files, run, wall_s).c_str());
   if (files.evaluation) {

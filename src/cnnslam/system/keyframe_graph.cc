@@ -130,8 +130,7 @@ KeyframeGraph::KeyframeGraph(const camera::PinholeCamera& camera, int pyramid_le
     throw Error("key-frame graph: feature_rotation_neighbours must not be negative");
   if (!(settings_.feature_sigma_rotation > 0 && settings_.rotation_edge_sigma_loose > 0))
     throw Error("key-frame graph: feature_sigma_rotation and rotation_edge_sigma_loose must be positive");
-  if (!(settings_.bundle_sigma_focal_px == 0 ||
-        (settings_.bundle_sigma_focal_px >= 1 && std::isfinite(settings_.bundle_sigma_focal_px))))
+  if (!settings_.bundleSigmaFocalValid())
     throw Error("key-frame graph: bundle_sigma_focal_px must be 0 (off) or a focal length of at least 1 px");
   if (levels_ < 1) throw Error("key-frame graph: pyramid_levels must be at least 1");
   worker_.emplace("key-frame graph", settings_.queue_capacity, [this](publish::KeyframeReport& r) { work(r); });

@@ -14,6 +14,7 @@
 // The odometry is not disturbed: each frame keeps its pose relative to the key-frame it was tracked against
 // and is re-placed with it (trajectory()). The key-frame work runs on a thread of its own, fed through a
 // bounded queue in the order the key-frames come, so its results do not depend on timing.
+#include <cmath>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -121,6 +122,9 @@ struct KeyframeGraphSettings {
   // measured. The features' rotation edges (feature_sigma_rotation) would follow the same rule, but on the
   // renders they do not fire, so nothing measures it. 0: as they are, whatever the images.
   double bundle_sigma_focal_px = 585.0;
+  bool bundleSigmaFocalValid() const {  // 0 (off), or a finite focal length of at least 1 px
+    return bundle_sigma_focal_px == 0 || (bundle_sigma_focal_px >= 1 && std::isfinite(bundle_sigma_focal_px));
+  }
   // A window's edges to the new key-frame all come from one solution: taken as independent, n of them weigh
   // it n times. So each gets sqrt(n) times the sigmas above, and the window counts once (the measured
   // information of graph.measured_information is left as it is). Whole table,

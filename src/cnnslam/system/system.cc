@@ -69,7 +69,7 @@ System::System(const camera::PinholeCamera& input_camera, SystemConfig config, S
                             "graph.geometric_window at least 1 and graph.geometric_min_fitness between 0 and 1; "
                             "got {}, {}, {}, {}",
                             g.geometric_voxel, g.geometric_max_distance, g.geometric_window, g.geometric_min_fitness));
-  if (!(g.bundle_sigma_focal_px == 0 || (g.bundle_sigma_focal_px >= 1 && std::isfinite(g.bundle_sigma_focal_px))))
+  if (!g.bundleSigmaFocalValid())  // also checked by the graph, which is not made with --no-graph
     throw Error(fmt::format("graph.bundle_sigma_focal_px must be 0 (off) or a focal length of at least 1 px, got {}",
                             g.bundle_sigma_focal_px));
   if (c.odometry.tracker.occlusion_frames < 0 || c.odometry.tracker.occlusion_frames > 255)
