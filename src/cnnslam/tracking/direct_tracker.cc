@@ -25,12 +25,9 @@ void DirectTracker::evaluate(const LevelPoints& pts, const image::PyramidLevel& 
   const float k = settings_.huber_k;
   const bool with_depth = settings_.depth_residual && !cur.depth_m.empty();
   const int min_run = settings_.occlusion_frames;
-  // The level's runs where its mask is used (OcclusionMask::masks, looked up once for the whole loop).
-  const size_t l = static_cast<size_t>(level);
-  const cv::Mat* runs =
-      occlusion && min_run > 0 && l < occlusion->runs.size() && occlusion->active[l] && occlusion->masked[l] > 0
-          ? &occlusion->runs[l]
-          : nullptr;
+  // The level's runs where its mask is used and masks a point, looked up once for the whole loop.
+  const cv::Mat* runs = occlusion && min_run > 0 ? occlusion->levelRuns(level) : nullptr;
+  if (runs && occlusion->masked[static_cast<size_t>(level)] == 0) runs = nullptr;
   // Accumulate in float blocks of points, then into double, for speed without losing precision.
   Eigen::Matrix<float, 8, 8> Hf = Eigen::Matrix<float, 8, 8>::Zero();
   Eigen::Matrix<float, 8, 1> gf = Eigen::Matrix<float, 8, 1>::Zero();
@@ -51,7 +48,7 @@ void DirectTracker::evaluate(const LevelPoints& pts, const image::PyramidLevel& 
     if (huber_w > 0.5f) ++out.good;
     // A masked point is left out of the estimate only: the quality figures above still see it, so that
     // masking can never make a wrong alignment look good.
-    if (runs && runs->at<uchar>(static_cast<int>(pts.uv[i].y()), static_cast<int>(pts.uv[i].x())) >= min_run) {
+    if (runs && OcclusionMask::masks(*runs, pts.uv[i], min_run)) {
       ++out.masked;
       continue;
     }

@@ -66,10 +66,18 @@ struct OcclusionMask {
   std::vector<bool> active;      // false where masking would drop more than half the level's measured points
   std::vector<float> scratch, sorted;  // normalised residuals (reused, so that updates do not allocate)
   cv::Mat next;                        // the runs being written
-  bool masks(int level, const Eigen::Vector2f& uv, int min_run) const {
+  // The level's runs where its mask is used (nullptr: none), and whether a point of them is masked: the
+  // alignment looks the level up once and the points in it.
+  const cv::Mat* levelRuns(int level) const {
     const size_t l = static_cast<size_t>(level);
-    if (l >= runs.size() || !active[l]) return false;
-    return runs[l].at<uchar>(static_cast<int>(uv.y()), static_cast<int>(uv.x())) >= min_run;
+    return l < runs.size() && active[l] ? &runs[l] : nullptr;
+  }
+  static bool masks(const cv::Mat& level_runs, const Eigen::Vector2f& uv, int min_run) {
+    return level_runs.at<uchar>(static_cast<int>(uv.y()), static_cast<int>(uv.x())) >= min_run;
+  }
+  bool masks(int level, const Eigen::Vector2f& uv, int min_run) const {
+    const cv::Mat* r = levelRuns(level);
+    return r && masks(*r, uv, min_run);
   }
   int maskedPoints() const {
     int n = 0;
