@@ -8,6 +8,10 @@
 #   MORE_RENDERS=1 bash ...           (also renders of seeds 6-12, hand-held, summarised apart as "unseen":
 #                                      scenes none of the defaults were judged on; and seed 2 run with a focal
 #                                      length 10% short and long, summarised as "miscalibrated")
+#   MORE_REAL=1 bash ...              (also the 7-Scenes frames as other cameras would give them, summarised apart
+#                                      as "unseen real": mirrored left to right, a room none of the defaults were
+#                                      judged on; and a 512x384 crop with its principal point off-centre, a
+#                                      narrower camera)
 # Variants of the 7-Scenes frames in ../shared (bench/robustness/make_variant, renumbered from 0): strides 1-3;
 # 200-frame excerpts from offsets 0-400; the first frame duplicated; 10% of frames dropped (seed 1); reversed;
 # gain x1.5 from mid-sequence; and, summarised apart as "harder", stride 4, the lens covered for 1 s (30
@@ -31,7 +35,7 @@ for f in "$cli" "$maker"; do [ -x "$f" ] || { echo "bench_robustness: $f not fou
 table="$work/table.tsv"
 : > "$table"
 
-row() {  # mode, label, kind (real|harder|rendered), run folder: one TSV line
+row() {  # mode, label, kind (real|harder|unseen-real|rendered|unseen|miscalibrated), run folder: one TSV line
   python3 - "$@" >> "$table" <<'PY'
 import json, math, sys
 mode, label, kind, out = sys.argv[1:5]
@@ -93,9 +97,20 @@ harder=(
   "covered 1 s from frame 200|--cover 200 30"
   "occluder crossing (frames 100-179)|--occlude 100 80"
 )
+# MORE_REAL: the same frames as other cameras would have given them (make_variant writes their intrinsics).
+unseen_real=(
+  "mirrored|--mirror"
+  "crop 512x384 off-centre|--crop 84 58 512 384"
+)
 if [ -d "$seq" ] && [ -f "$shared/models/pydnet-matterport/pydnet_matterport_640x448.onnx" ]; then
-  for kind in real harder; do
-    if [ "$kind" = real ]; then specs=("${real[@]}"); else specs=("${harder[@]}"); fi
+  kinds="real harder"
+  [ -n "${MORE_REAL:-}" ] && kinds="$kinds unseen-real"
+  for kind in $kinds; do
+    case $kind in
+      real) specs=("${real[@]}") ;;
+      harder) specs=("${harder[@]}") ;;
+      *) specs=("${unseen_real[@]}") ;;
+    esac
     for spec in "${specs[@]}"; do
       label=${spec%%|*}; args=${spec#*|}
       wanted "$label" || continue
@@ -159,7 +174,7 @@ hdr = f"{'mode':<10} {'variant':<30} " + " ".join(f"{c:>11}" for c in cols) + " 
 print(hdr)
 print("-" * len(hdr))
 for mode in dict.fromkeys(r[0] for r in rows):
-    for kind in ("real", "harder", "rendered", "unseen", "miscalibrated"):
+    for kind in ("real", "harder", "unseen-real", "rendered", "unseen", "miscalibrated"):
         sel = [r for r in rows if r[0] == mode and r[1] == kind]
         if not sel: continue
         for r in sel:

@@ -2,16 +2,24 @@
 // renumbered from 0 so that any reader takes it as a sequence of its own, for the robustness benchmark:
 //   make_variant SRC OUT [--offset N] [--count N] [--stride N] [--duplicate-first] [--drop SHARE --seed S]
 //                        [--reverse] [--gain-from-mid G] [--cover FROM COUNT] [--occlude FROM COUNT]
+//                        [--crop X Y W H] [--mirror]
 // Frames are symbolic links to the source's files, except those whose intensities change (--gain-from-mid:
 // every frame from the middle on multiplied by G, saturating, written as PNG so no second JPEG loss; --cover:
 // the variant's frames FROM..FROM+COUNT-1 as a covered lens gives them, dark grey with sensor noise; --occlude:
 // over the frames FROM..FROM+COUNT-1 a dark block 40% of the image wide crosses it from left to right, as a
 // person walking past the camera: a moving object the scene's depth and the key-frames know nothing of).
-// Order of operations: offset and count pick the source frames, then stride, drop, duplicate, reverse.
+// Another camera from the same frames (each frame's colour and depth written as PNG, camera-intrinsics.txt
+// written for the new view): --crop, the W x H window at (X, Y), a narrower camera whose principal point is
+// off-centre; --mirror, the frames flipped left to right, the scene as its mirror image (a room neither the
+// network nor the defaults have seen), with the ground truth mirrored to match (T' = F T F, F = diag(-1, 1, 1)).
+// Order of operations: offset and count pick the source frames, then stride, drop, duplicate, reverse; the crop
+// comes before the mirror, and both before the changes of intensity.
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <random>
 #include <regex>
 #include <string>
@@ -39,17 +47,56 @@ void link(const fs::path& target, const fs::path& at) {
   fs::create_symlink(fs::absolute(target), at, ec);
   if (ec) fail(at.string() + ": cannot create link: " + ec.message());
 }
+
+// The numbers of a text file of whitespace-separated values (a 3x3 intrinsics or a 4x4 pose).
+template <std::size_t N>
+std::array<double, N> readNumbers(const fs::path& path) {
+  std::ifstream in(path);
+  std::array<double, N> v{};
+  for (double& x : v)
+    if (!(in >> x)) fail(path.string() + ": expected " + std::to_string(N) + " numbers");
+  return v;
+}
+
+template <std::size_t N>
+void writeNumbers(const fs::path& path, const std::array<double, N>& v, int per_row) {
+  std::ofstream out(path);
+  for (std::size_t i = 0; i < N; ++i) {
+    char s[40];
+    std::snprintf(s, sizeof s, "%.9e%s", v[i], (i + 1) % per_row == 0 ? "\n" : " ");
+    out << s;
+  }
+  if (!out) fail(path.string() + ": cannot write");
+}
+
+// The crop and the mirror of --crop / --mirror (an image as it is when neither is asked).
+struct ViewChange {
+  cv::Rect crop;  // empty: the whole image
+  bool mirror = false;
+  bool any() const { return !crop.empty() || mirror; }
+  cv::Mat apply(const cv::Mat& img, const fs::path& from) const {
+    cv::Mat out = img;
+    if (!crop.empty()) {
+      if ((crop & cv::Rect(0, 0, img.cols, img.rows)) != crop) fail(from.string() + ": the crop is not inside the image");
+      out = out(crop);
+    }
+    if (mirror) cv::flip(out, out, 1);
+    return out.clone();
+  }
+};
 }  // namespace
 
 int main(int argc, char** argv) {
   if (argc < 3) fail("usage: make_variant SRC OUT [--offset N] [--count N] [--stride N] [--duplicate-first] "
-                     "[--drop SHARE --seed S] [--reverse] [--gain-from-mid G]");
+                     "[--drop SHARE --seed S] [--reverse] [--gain-from-mid G] [--cover FROM COUNT] [--occlude FROM COUNT] "
+                     "[--crop X Y W H] [--mirror]");
   const fs::path src = argv[1], out = argv[2];
   int offset = 0, count = -1, stride = 1;
   unsigned seed = 1;
   double drop = 0, gain = 1;
   bool duplicate_first = false, reverse = false;
   int cover_from = -1, cover_count = 0, occlude_from = -1, occlude_count = 0;
+  ViewChange view;
   for (int i = 3; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> std::string {
@@ -70,6 +117,14 @@ int main(int argc, char** argv) {
     } else if (a == "--occlude") {
       occlude_from = std::stoi(value());
       occlude_count = std::stoi(value());
+    } else if (a == "--crop") {
+      view.crop.x = std::stoi(value());
+      view.crop.y = std::stoi(value());
+      view.crop.width = std::stoi(value());
+      view.crop.height = std::stoi(value());
+      if (view.crop.x < 0 || view.crop.y < 0 || view.crop.width < 1 || view.crop.height < 1) fail("--crop out of range");
+    } else if (a == "--mirror") {
+      view.mirror = true;
     }
     else fail("unknown option " + a);
   }
@@ -104,8 +159,25 @@ int main(int argc, char** argv) {
 
   fs::create_directories(out, ec);
   if (!fs::is_directory(out)) fail(out.string() + ": cannot create the folder");
-  for (const char* extra : {"camera-intrinsics.txt", "camera.yaml"})
-    if (fs::exists(src / extra)) link(src / extra, out / extra);
+  if (!view.any()) {
+    for (const char* extra : {"camera-intrinsics.txt", "camera.yaml"})
+      if (fs::exists(src / extra)) link(src / extra, out / extra);
+  } else {
+    if (fs::exists(src / "camera.yaml")) fail(src.string() + ": --crop and --mirror take camera-intrinsics.txt, not camera.yaml");
+    // 7-Scenes' nominal camera where the folder has no intrinsics (the reader's default too).
+    std::array<double, 9> K{585, 0, 320, 0, 585, 240, 0, 0, 1};
+    if (fs::exists(src / "camera-intrinsics.txt")) K = readNumbers<9>(src / "camera-intrinsics.txt");
+    const cv::Mat first = cv::imread(colors.front().second.string(), cv::IMREAD_COLOR);
+    if (first.empty()) fail(colors.front().second.string() + ": cannot read the image");
+    int width = first.cols;
+    if (!view.crop.empty()) {
+      K[2] -= view.crop.x;
+      K[5] -= view.crop.y;
+      width = view.crop.width;
+    }
+    if (view.mirror) K[2] = width - 1 - K[2];  // pixel centres at integers: u' = W - 1 - u
+    writeNumbers<9>(out / "camera-intrinsics.txt", K, 3);
+  }
   const size_t mid = picked.size() / 2;
   for (size_t n = 0; n < picked.size(); ++n) {
     const auto& [number, color] = colors[static_cast<size_t>(picked[n])];
@@ -115,6 +187,7 @@ int main(int argc, char** argv) {
     if (covered) {
       cv::Mat img = cv::imread(color.string(), cv::IMREAD_COLOR);  // for its size
       if (img.empty()) fail(color.string() + ": cannot read the image");
+      img = view.apply(img, color);
       cv::Mat noise(img.size(), CV_8UC3);
       cv::theRNG().state = 1234 + n;  // the same variant every time
       cv::randn(noise, cv::Scalar::all(6), cv::Scalar::all(1.0));
@@ -123,6 +196,7 @@ int main(int argc, char** argv) {
                static_cast<int>(n) < occlude_from + occlude_count) {
       cv::Mat img = cv::imread(color.string(), cv::IMREAD_COLOR);
       if (img.empty()) fail(color.string() + ": cannot read the image");
+      img = view.apply(img, color);
       const int w = img.cols * 2 / 5;
       const double k = (static_cast<int>(n) - occlude_from) / static_cast<double>(occlude_count);
       const int x0 = static_cast<int>(-w + k * (img.cols + w));
@@ -132,13 +206,38 @@ int main(int argc, char** argv) {
     } else if (gain != 1 && n >= mid) {
       cv::Mat img = cv::imread(color.string(), cv::IMREAD_COLOR);
       if (img.empty()) fail(color.string() + ": cannot read the image");
+      img = view.apply(img, color);
       img.convertTo(img, -1, gain, 0);  // saturates at 255
       if (!cv::imwrite((out / (s_out + ".color.png")).string(), img)) fail(out.string() + ": cannot write");
+    } else if (view.any()) {
+      const cv::Mat img = cv::imread(color.string(), cv::IMREAD_COLOR);
+      if (img.empty()) fail(color.string() + ": cannot read the image");
+      if (!cv::imwrite((out / (s_out + ".color.png")).string(), view.apply(img, color))) fail(out.string() + ": cannot write");
     } else {
       link(color, out / (s_out + ".color" + color.extension().string()));
     }
-    for (const char* suffix : {".depth.png", ".pose.txt"})
-      if (fs::exists(src / (s_src + suffix))) link(src / (s_src + suffix), out / (s_out + suffix));
+    const fs::path depth = src / (s_src + ".depth.png"), pose = src / (s_src + ".pose.txt");
+    if (fs::exists(depth)) {
+      if (!view.any()) {
+        link(depth, out / (s_out + ".depth.png"));
+      } else {
+        const cv::Mat d = cv::imread(depth.string(), cv::IMREAD_UNCHANGED);
+        if (d.empty()) fail(depth.string() + ": cannot read the image");
+        if (!cv::imwrite((out / (s_out + ".depth.png")).string(), view.apply(d, depth))) fail(out.string() + ": cannot write");
+      }
+    }
+    if (fs::exists(pose)) {
+      if (!view.mirror) {
+        link(pose, out / (s_out + ".pose.txt"));
+      } else {
+        // The mirror world's camera-to-world: F T F, F = diag(-1, 1, 1, 1) (x negated in both frames).
+        std::array<double, 16> T = readNumbers<16>(pose);
+        for (int r = 0; r < 4; ++r)
+          for (int c = 0; c < 4; ++c)
+            if ((r == 0) != (c == 0)) T[static_cast<std::size_t>(4 * r + c)] *= -1;
+        writeNumbers<16>(out / (s_out + ".pose.txt"), T, 4);
+      }
+    }
   }
   std::printf("%zu frames\n", picked.size());
   return 0;
