@@ -29,6 +29,9 @@ try:
 except ImportError as e:
     sys.exit(f"bench_model_bound: needs numpy, OpenCV and Open3D ({e}); use Debian's /usr/bin/python3")
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "eval"))
+from bench_depth_misfit import read_keyframes  # noqa: E402  (keyframes.txt: frame index -> pose, in file order)
+
 FX = FY = 585.0  # 7-Scenes' depth camera at 640x480 (camera-intrinsics.txt)
 CX, CY = 320.0, 240.0
 MAX_DEPTH_M = 4.0  # the reference's range, as `eval surface`'s
@@ -36,25 +39,6 @@ MAX_DEPTH_M = 4.0  # the reference's range, as `eval surface`'s
 
 def fail(msg):
     sys.exit(f"bench_model_bound: {msg}")
-
-
-def read_keyframe_frames(path):
-    """Key-frame frame indices in the order of the file (timestamps i / 30 s)."""
-    frames = []
-    try:
-        with open(path) as f:
-            for n, line in enumerate(f, 1):
-                if line.startswith("#") or not line.strip():
-                    continue
-                v = line.split()
-                if len(v) != 8:
-                    fail(f"{path}:{n}: expected 8 fields, got {len(v)}")
-                frames.append(int(round(float(v[0]) * 30)))
-    except OSError as e:
-        fail(f"{path}: {e.strerror}")
-    if not frames:
-        fail(f"{path}: no key-frames")
-    return frames
 
 
 def read_png(path, factor):
@@ -120,7 +104,12 @@ def main():
     except (OSError, ValueError, KeyError, TypeError) as e:
         fail(f"{os.path.join(a.run, 'run.json')}: cannot read the key-frame maps' factor, the processing size or "
              f"the frame count ({e})")
-    frames = read_keyframe_frames(os.path.join(a.run, "keyframes.txt"))
+    keyframes_txt = os.path.join(a.run, "keyframes.txt")
+    if not os.path.isfile(keyframes_txt):
+        fail(f"{keyframes_txt}: missing")
+    frames = list(read_keyframes(keyframes_txt))
+    if not frames:
+        fail(f"{os.path.join(a.run, 'keyframes.txt')}: no key-frames")
     # The processing camera: the 640x480 one scaled about pixel centres, as camera/pinhole_camera.h scales it.
     s = width / 640.0
     fx, fy, cx, cy = FX * s, FY * (height / 480.0), (CX + 0.5) * s - 0.5, (CY + 0.5) * (height / 480.0) - 0.5
