@@ -1,25 +1,28 @@
 #!/usr/bin/python3
-"""bench_model_bound: how close to the true surface a run's key-frame depth could put the global model at best.
+"""bench_model_bound: how close to the true surface a run's key-frame depth puts the model at the true poses.
 
 Each key-frame's depth map (keyframes/kf_NNNNNN_{depth,network}.png of a `cnnslam run` on a 7-Scenes folder) is
-placed at its frame's GROUND-TRUTH pose and scaled by its own best scale against the Kinect depth (the median
-ratio), every pixel a point; then measured as `cnnslam eval surface` measures map.ply: against the Kinect depth
-of every 5th frame placed with the ground-truth poses (0.1-4.0 m, 2 cm voxels). With no pose error and no
-scale error left, what remains is the depth's own shape error: the share within 5 cm here bounds what a
-model made of these depth maps gives once the trajectory and every key-frame's scale are perfect (a fusion
-averages the key-frames where they overlap, but their errors are shared: each key-frame's depth starts from
-its parent's, eq. 7-9). The network's own depth (kf_NNNNNN_network.png, monocular runs) gets a row too.
+placed at its frame's GROUND-TRUTH pose with the run's colour camera, scaled by its own best scale against the
+Kinect depth (the median ratio, pixel for pixel: the two cameras are not registered, which a median over the
+image tolerates), every pixel a point; then measured as `cnnslam eval surface` measures map.ply: against the
+Kinect depth of every 5th frame placed with the ground-truth poses by the depth camera (0.1-4.0 m, 2 cm voxels).
+No pose error and no scale error are left: what remains is the depth's own shape error and the colour camera
+model's. Each depth is measured per point and voxel-downsampled to 2 cm (so that it compares with models of
+other densities by the surface it covers, as bench_surface.sh does). The network's own depth
+(kf_NNNNNN_network.png, monocular runs) gets rows too.
 
-  /usr/bin/python3 bench/map/bench_model_bound.py RUN_DIR [--dataset DIR]
+  /usr/bin/python3 bench/map/bench_model_bound.py RUN_DIR [--dataset DIR] [--calib CAM.yaml]
 
 RUN_DIR is what `cnnslam run --out` wrote (keyframes.txt with timestamps i / 30 s, the keyframes/ folder,
-run.json). The dataset defaults to ../shared/data/7scenes-redkitchen-a beside the repository. The depth and
-colour cameras are taken as one camera (f = 585 px at 640x480), as the run and `eval surface` take them.
-Needs numpy, OpenCV and Open3D (Debian's python3-numpy, python3-opencv, python3-open3d).
+run.json). --dataset defaults to the folder run.json names, else ../shared/data/7scenes-redkitchen-a beside
+the repository. --calib: the camera file the run was given (its fx, fy, cx, cy, width, height); without it the
+dataset's camera-intrinsics.txt, as the run has it then. Needs numpy, OpenCV and Open3D (Debian's
+python3-numpy, python3-opencv, python3-open3d).
 """
 import argparse
 import json
 import os
+import re
 import sys
 
 try:
@@ -29,11 +32,6 @@ try:
 except ImportError as e:
     sys.exit(f"bench_model_bound: needs numpy, OpenCV and Open3D ({e}); use Debian's /usr/bin/python3")
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "eval"))
-from bench_depth_misfit import read_keyframes  # noqa: E402  (keyframes.txt: frame index -> pose, in file order)
-
-FX = FY = 585.0  # 7-Scenes' depth camera at 640x480 (camera-intrinsics.txt)
-CX, CY = 320.0, 240.0
 MAX_DEPTH_M = 4.0  # the reference's range, as `eval surface`'s
 
 
@@ -41,7 +39,31 @@ def fail(msg):
     sys.exit(f"bench_model_bound: {msg}")
 
 
+def read_keyframe_frames(path):
+    """Key-frame frame indices in the order of the file (key-frame ids 0, 1, ...; timestamps i / 30 s)."""
+    frames = []
+    try:
+        with open(path) as f:
+            for n, line in enumerate(f, 1):
+                if line.startswith("#") or not line.strip():
+                    continue
+                v = line.split()
+                try:
+                    if len(v) != 8:
+                        raise ValueError(f"expected 8 fields, got {len(v)}")
+                    frames.append(int(round(float(v[0]) * 30)))
+                except ValueError as e:
+                    fail(f"{path}:{n}: {e}")
+    except OSError as e:
+        fail(f"{path}: {e.strerror}")
+    if not frames:
+        fail(f"{path}: no key-frames")
+    return frames
+
+
 def read_png(path, factor):
+    if not os.path.isfile(path):
+        fail(f"{path}: missing")
     d = cv2.imread(path, cv2.IMREAD_UNCHANGED)
     if d is None or d.dtype != np.uint16:
         fail(f"{path}: not a 16-bit depth PNG")
@@ -49,14 +71,55 @@ def read_png(path, factor):
 
 
 def gt_pose(dataset, i):
-    path = f"{dataset}/frame-{i:06d}.pose.txt"
+    """The frame's camera-to-world, or None where the dataset has none (missing or not finite)."""
     try:
-        T = np.loadtxt(path)
-    except OSError:
-        fail(f"{path}: missing")
-    if T.shape != (4, 4) or not np.isfinite(T).all():
-        fail(f"{path}: not a 4x4 pose")
-    return T
+        T = np.loadtxt(f"{dataset}/frame-{i:06d}.pose.txt")
+    except (OSError, ValueError):
+        return None
+    return T if T.shape == (4, 4) and np.isfinite(T).all() else None
+
+
+def camera_from_yaml(path):
+    """fx, fy, cx, cy, width, height of a camera YAML (the keys `cnnslam run --calib` reads)."""
+    try:
+        text = open(path).read()
+    except OSError as e:
+        fail(f"{path}: {e.strerror}")
+    values = {}
+    for key in ("fx", "fy", "cx", "cy", "width", "height"):
+        m = re.search(rf"^\s*{key}\s*:\s*([-+0-9.eE]+)\s*(#.*)?$", text, re.M)
+        if not m:
+            fail(f"{path}: no '{key}: number' line")
+        values[key] = float(m.group(1))
+    return values["fx"], values["fy"], values["cx"], values["cy"], int(values["width"]), int(values["height"])
+
+
+def dataset_camera(dataset):
+    """The depth camera: camera-intrinsics.txt at the frames' size (7-Scenes' nominal 585/320/240 at 640x480,
+    scaled to the frames' size, where the folder has no such file, as the reader does)."""
+    first = f"{dataset}/frame-000000.depth.png"
+    d = cv2.imread(first, cv2.IMREAD_UNCHANGED)
+    if d is None:
+        fail(f"{first}: missing or unreadable")
+    h, w = d.shape[:2]
+    path = os.path.join(dataset, "camera-intrinsics.txt")
+    if os.path.isfile(path):
+        try:
+            K = np.loadtxt(path)
+        except ValueError:
+            fail(f"{path}: not a 3x3 matrix")
+        if K.shape != (3, 3):
+            fail(f"{path}: not a 3x3 matrix")
+        return K[0, 0], K[1, 1], K[0, 2], K[1, 2], w, h
+    sx, sy = w / 640.0, h / 480.0
+    return 585.0 * sx, 585.0 * sy, (320.5 * sx) - 0.5, (240.5 * sy) - 0.5, w, h
+
+
+def scaled(camera, width, height):
+    """A camera at another resolution, about pixel centres (as camera/pinhole_camera.h scales it)."""
+    fx, fy, cx, cy, w, h = camera
+    sx, sy = width / w, height / h
+    return fx * sx, fy * sy, (cx + 0.5) * sx - 0.5, (cy + 0.5) * sy - 0.5
 
 
 def sensor_depth(dataset, i):
@@ -72,11 +135,6 @@ def back_project(depth, fx, fy, cx, cy, T_w_c):
     return X @ T_w_c[:3, :3].T + T_w_c[:3, 3]
 
 
-def reference_cloud(dataset, n_frames):
-    pts = [back_project(sensor_depth(dataset, i), FX, FY, CX, CY, gt_pose(dataset, i)) for i in range(0, n_frames, 5)]
-    return o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.concatenate(pts))).voxel_down_sample(0.02)
-
-
 def measure(points, reference):
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
     d = np.asarray(cloud.compute_point_cloud_distance(reference))
@@ -90,60 +148,77 @@ def main():
     here = os.path.dirname(os.path.abspath(__file__))
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("run")
-    ap.add_argument("--dataset", default=os.path.join(here, "../../../shared/data/7scenes-redkitchen-a"))
+    ap.add_argument("--dataset")
+    ap.add_argument("--calib")
     a = ap.parse_args()
-    if not os.path.isdir(a.dataset):
-        print(f"bench_model_bound: {a.dataset} not found (the 7-Scenes frames live in ../shared): skipped")
-        return
+    run_json = os.path.join(a.run, "run.json")
     try:
-        with open(os.path.join(a.run, "run.json")) as f:
+        with open(run_json) as f:
             run = json.load(f)
         factor = float(run["keyframe_maps"]["depth_png_factor"])
         width, height = int(run["processing"]["width"]), int(run["processing"]["height"])
         n_frames = int(run["counts"]["frames"])
+        source = re.match(r".*? sequence (.+): \d+ frames", str(run.get("input", "")))
     except (OSError, ValueError, KeyError, TypeError) as e:
-        fail(f"{os.path.join(a.run, 'run.json')}: cannot read the key-frame maps' factor, the processing size or "
-             f"the frame count ({e})")
-    keyframes_txt = os.path.join(a.run, "keyframes.txt")
-    if not os.path.isfile(keyframes_txt):
-        fail(f"{keyframes_txt}: missing")
-    frames = list(read_keyframes(keyframes_txt))
-    if not frames:
-        fail(f"{os.path.join(a.run, 'keyframes.txt')}: no key-frames")
-    # The processing camera: the 640x480 one scaled about pixel centres, as camera/pinhole_camera.h scales it.
-    s = width / 640.0
-    fx, fy, cx, cy = FX * s, FY * (height / 480.0), (CX + 0.5) * s - 0.5, (CY + 0.5) * (height / 480.0) - 0.5
-    reference = reference_cloud(a.dataset, n_frames)
-    print(f"reference: {len(reference.points)} points (2 cm voxels) from every 5th of {n_frames} frames; "
-          f"{len(frames)} key-frames, {width}x{height}")
+        fail(f"{run_json}: cannot read the key-frame maps' factor, the processing size or the frame count ({e})")
+    dataset = a.dataset or (source.group(1) if source else None)
+    if dataset is None:
+        dataset = os.path.join(here, "../../../shared/data/7scenes-redkitchen-a")
+        if not os.path.isdir(dataset):
+            print(f"bench_model_bound: {dataset} not found (the 7-Scenes frames live in ../shared): skipped")
+            return
+    if not os.path.isdir(dataset):
+        fail(f"{dataset}: not a folder")
+    depth_camera = dataset_camera(dataset)
+    colour_camera = camera_from_yaml(a.calib) if a.calib else depth_camera
+    kf_cam = scaled(colour_camera, width, height)
+    frames = read_keyframe_frames(os.path.join(a.run, "keyframes.txt"))
+
+    ref_pts = []
+    for i in range(0, n_frames, 5):
+        T = gt_pose(dataset, i)
+        if T is not None:
+            ref_pts.append(back_project(sensor_depth(dataset, i), *depth_camera[:4], T))
+    if not ref_pts:
+        fail(f"{dataset}: no frame with a ground-truth pose")
+    reference = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.concatenate(ref_pts))).voxel_down_sample(0.02)
+    print(f"reference: {len(reference.points)} points (2 cm voxels) from every 5th of {n_frames} frames of {dataset}; "
+          f"{len(frames)} key-frames at {width}x{height}, f = {kf_cam[0]:.1f} px")
     print()
-    print("| key-frame depth | points | within 2 / 5 / 10 cm | median | further than 1 m | completeness (5 cm) "
-          "| depth within 10% |")
-    print("| --- | --- | --- | --- | --- | --- | --- |")
+    print("| key-frame depth | points | within 2 / 5 / 10 cm | median | further than 1 m | completeness (5 cm) |")
+    print("| --- | --- | --- | --- | --- | --- |")
     for kind in ("depth", "network"):
-        maps = []
+        pts, left_out = [], []
         for id_, i in enumerate(frames):
             path = os.path.join(a.run, "keyframes", f"kf_{id_:06d}_{kind}.png")
-            if not os.path.exists(path):
-                break
+            if kind == "network" and not os.path.isfile(path):
+                left_out.append(f"kf {id_}: no network map")
+                continue
             d = read_png(path, factor)
             if d.shape != (height, width):
                 fail(f"{path}: {d.shape[1]}x{d.shape[0]}, not the run's {width}x{height}")
-            g = cv2.resize(sensor_depth(a.dataset, i), (width, height), interpolation=cv2.INTER_NEAREST)
+            T = gt_pose(dataset, i)
+            if T is None:
+                left_out.append(f"kf {id_}: frame {i} has no ground-truth pose")
+                continue
+            g = cv2.resize(sensor_depth(dataset, i), (width, height), interpolation=cv2.INTER_NEAREST_EXACT)
             m = (d > 0) & (g > 0)
             if m.sum() < 100:
+                left_out.append(f"kf {id_}: under 100 pixels with both depths")
                 continue
-            z = d * float(np.median(g[m] / d[m]))  # its own best scale
-            maps.append((float((np.abs(z[m] - g[m]) < 0.1 * g[m]).mean()),
-                         back_project(z, fx, fy, cx, cy, gt_pose(a.dataset, i))))
-        if len(maps) < len(frames):
-            if kind == "depth":
-                fail(f"{a.run}/keyframes: {len(maps)} of {len(frames)} key-frames have a usable {kind} map")
-            continue  # no network maps (RGB-D)
-        r = measure(np.concatenate([p for _, p in maps]), reference)
-        within = " / ".join(f"{100 * w:.1f}" for w in r["within"])
-        print(f"| {kind} | {r['points']} | {within}% | {100 * r['median_m']:.1f} cm | {100 * r['far_share']:.2f}% "
-              f"| {100 * r['completeness']:.1f}% | {100 * np.mean([w for w, _ in maps]):.1f}% |")
+            pts.append(back_project(d * float(np.median(g[m] / d[m])), *kf_cam, T))
+        if left_out:
+            print(f"| {kind}: {len(left_out)} of {len(frames)} key-frames left out ({'; '.join(left_out[:3])}"
+                  f"{'; ...' if len(left_out) > 3 else ''}) | | | | | |")
+        if not pts:
+            continue
+        cloud = np.concatenate(pts)
+        voxels = np.asarray(o3d.geometry.PointCloud(o3d.utility.Vector3dVector(cloud)).voxel_down_sample(0.02).points)
+        for label, p in ((kind, cloud), (f"{kind}, 2 cm", voxels)):
+            r = measure(p, reference)
+            within = " / ".join(f"{100 * w:.1f}" for w in r["within"])
+            print(f"| {label} | {r['points']} | {within}% | {100 * r['median_m']:.1f} cm | {100 * r['far_share']:.2f}% "
+                  f"| {100 * r['completeness']:.1f}% |")
 
 
 if __name__ == "__main__":

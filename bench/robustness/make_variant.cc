@@ -11,7 +11,7 @@
 // Another camera from the same frames (each frame's colour and depth written as PNG, camera-intrinsics.txt
 // written for the new view): --crop, the W x H window at (X, Y), a narrower camera whose principal point is
 // off-centre; --mirror, the frames flipped left to right, the scene as its mirror image (a room neither the
-// network nor the defaults have seen), with the ground truth mirrored to match (T' = F T F, F = diag(-1, 1, 1)).
+// network nor the defaults have seen), with the ground truth mirrored to match (T' = F T F, F = diag(-1, 1, 1, 1)).
 // Order of operations: offset and count pick the source frames, then stride, drop, duplicate, reverse; the crop
 // comes before the mirror, and both before the changes of intensity.
 #include <algorithm>
@@ -48,13 +48,18 @@ void link(const fs::path& target, const fs::path& at) {
   if (ec) fail(at.string() + ": cannot create link: " + ec.message());
 }
 
-// The numbers of a text file of whitespace-separated values (a 3x3 intrinsics or a 4x4 pose).
+// The numbers of a text file of whitespace-separated values (a 3x3 intrinsics or a 4x4 pose). By strtod, so
+// that a pose of inf or nan (7-Scenes' "no ground truth here") passes through as it is.
 template <std::size_t N>
 std::array<double, N> readNumbers(const fs::path& path) {
   std::ifstream in(path);
   std::array<double, N> v{};
-  for (double& x : v)
-    if (!(in >> x)) fail(path.string() + ": expected " + std::to_string(N) + " numbers");
+  std::string token;
+  for (double& x : v) {
+    char* end = nullptr;
+    if (!(in >> token) || (x = std::strtod(token.c_str(), &end), end != token.c_str() + token.size()))
+      fail(path.string() + ": expected " + std::to_string(N) + " numbers");
+  }
   return v;
 }
 
@@ -157,6 +162,9 @@ int main(int argc, char** argv) {
   if (duplicate_first && !picked.empty()) picked.insert(picked.begin(), picked.front());
   if (reverse) std::reverse(picked.begin(), picked.end());
 
+  // Into an empty folder only: one left by an earlier variant holds links into the source dataset, which
+  // writing a file of the same name would write through.
+  if (fs::exists(out) && !fs::is_empty(out, ec)) fail(out.string() + ": not empty (remove it first)");
   fs::create_directories(out, ec);
   if (!fs::is_directory(out)) fail(out.string() + ": cannot create the folder");
   if (!view.any()) {
@@ -164,11 +172,16 @@ int main(int argc, char** argv) {
       if (fs::exists(src / extra)) link(src / extra, out / extra);
   } else {
     if (fs::exists(src / "camera.yaml")) fail(src.string() + ": --crop and --mirror take camera-intrinsics.txt, not camera.yaml");
-    // 7-Scenes' nominal camera where the folder has no intrinsics (the reader's default too).
-    std::array<double, 9> K{585, 0, 320, 0, 585, 240, 0, 0, 1};
-    if (fs::exists(src / "camera-intrinsics.txt")) K = readNumbers<9>(src / "camera-intrinsics.txt");
     const cv::Mat first = cv::imread(colors.front().second.string(), cv::IMREAD_COLOR);
     if (first.empty()) fail(colors.front().second.string() + ": cannot read the image");
+    if (!view.crop.empty() && (view.crop & cv::Rect(0, 0, first.cols, first.rows)) != view.crop)
+      fail("--crop: the window is not inside the " + std::to_string(first.cols) + "x" + std::to_string(first.rows) +
+           " frames");
+    // 7-Scenes' nominal camera (640x480) scaled to the frames where the folder has no intrinsics, as the
+    // reader takes it.
+    const double sx = first.cols / 640.0, sy = first.rows / 480.0;
+    std::array<double, 9> K{585 * sx, 0, 320.5 * sx - 0.5, 0, 585 * sy, 240.5 * sy - 0.5, 0, 0, 1};
+    if (fs::exists(src / "camera-intrinsics.txt")) K = readNumbers<9>(src / "camera-intrinsics.txt");
     int width = first.cols;
     if (!view.crop.empty()) {
       K[2] -= view.crop.x;
