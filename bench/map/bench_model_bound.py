@@ -207,6 +207,8 @@ def main():
                 left_out.append(f"kf {id_}: under 100 pixels with both depths")
                 continue
             pts.append(back_project(d * float(np.median(g[m] / d[m])), *kf_cam, T))
+        if not pts and all(w.endswith("no network map") for w in left_out):
+            continue  # a run without a network (RGB-D)
         if left_out:
             print(f"| {kind}: {len(left_out)} of {len(frames)} key-frames left out ({'; '.join(left_out[:3])}"
                   f"{'; ...' if len(left_out) > 3 else ''}) | | | | | |")

@@ -9,7 +9,7 @@
 #                                      scenes none of the defaults were judged on; and seed 2 run with a focal
 #                                      length 10% short and long, summarised as "miscalibrated")
 #   MORE_REAL=1 bash ...              (also the 7-Scenes frames as other cameras would give them, summarised apart
-#                                      as "unseen real": mirrored left to right, a room none of the defaults were
+#                                      as "unseen-real": mirrored left to right, a room none of the defaults were
 #                                      judged on; and a 512x384 crop with its principal point off-centre, a
 #                                      narrower camera)
 # Variants of the 7-Scenes frames in ../shared (bench/robustness/make_variant, renumbered from 0): strides 1-3;
