@@ -37,7 +37,10 @@ def quaternion_matrix(q):
 
 
 def read_keyframes(path):
-    """Frame index -> 4x4 camera-to-world, from a TUM file whose timestamps are i / 30 s."""
+    """Frame index -> 4x4 camera-to-world, from a TUM file whose timestamps are i / 30 s (in the file's order,
+    which is the key-frames' id order). A bad line ends the script with one line naming it (bench_model_bound
+    reads key-frames with this too: the line names the script that runs)."""
+    prog = os.path.splitext(os.path.basename(sys.argv[0]))[0]
     poses = {}
     with open(path) as f:
         for n, line in enumerate(f, 1):
@@ -45,11 +48,14 @@ def read_keyframes(path):
                 continue
             v = line.split()
             if len(v) != 8:
-                sys.exit(f"bench_depth_misfit: {path}:{n}: expected 8 fields, got {len(v)}")
-            T = np.eye(4)
-            T[:3, :3] = quaternion_matrix([float(x) for x in v[4:8]])
-            T[:3, 3] = [float(x) for x in v[1:4]]
-            poses[int(round(float(v[0]) * 30))] = T
+                sys.exit(f"{prog}: {path}:{n}: expected 8 fields, got {len(v)}")
+            try:
+                T = np.eye(4)
+                T[:3, :3] = quaternion_matrix([float(x) for x in v[4:8]])
+                T[:3, 3] = [float(x) for x in v[1:4]]
+                poses[int(round(float(v[0]) * 30))] = T
+            except ValueError as e:
+                sys.exit(f"{prog}: {path}:{n}: {e}")
     return poses
 
 

@@ -4,61 +4,44 @@
 Each key-frame's depth map (keyframes/kf_NNNNNN_{depth,network}.png of a `cnnslam run` on a 7-Scenes folder) is
 placed at its frame's GROUND-TRUTH pose with the run's colour camera, scaled by its own best scale against the
 Kinect depth (the median ratio, pixel for pixel: the two cameras are not registered, which a median over the
-image tolerates), every pixel a point; then measured as `cnnslam eval surface` measures map.ply: against the
-Kinect depth of every 5th frame placed with the ground-truth poses by the depth camera (0.1-4.0 m, 2 cm voxels).
-No pose error and no scale error are left: what remains is the depth's own shape error and the colour camera
-model's. Each depth is measured per point and voxel-downsampled to 2 cm (so that it compares with models of
-other densities by the surface it covers, as bench_surface.sh does). The network's own depth
-(kf_NNNNNN_network.png, monocular runs) gets rows too.
+image tolerates), every pixel a point; then measured by `cnnslam eval surface` itself (--model, --align none:
+the points are in the ground truth's frame already), against its reference: the Kinect depth of every 5th
+frame placed with the ground-truth poses (0.1-4.0 m, 2 cm voxels). No pose error and no scale error are left:
+what remains is the depth's own shape error and the colour camera model's. Each depth is measured per point
+and voxel-downsampled to 2 cm (--model-voxel, so that it compares with models of other densities by the
+surface it covers, as bench_surface.sh does). The network's own depth (kf_NNNNNN_network.png, monocular runs)
+gets rows too.
 
-  /usr/bin/python3 bench/map/bench_model_bound.py RUN_DIR [--dataset DIR] [--calib CAM.yaml]
+  /usr/bin/python3 bench/map/bench_model_bound.py RUN_DIR [--dataset DIR] [--calib CAM.yaml] [--cli CNNSLAM]
 
 RUN_DIR is what `cnnslam run --out` wrote (keyframes.txt with timestamps i / 30 s, the keyframes/ folder,
 run.json). --dataset defaults to the folder run.json names, else ../shared/data/7scenes-redkitchen-a beside
 the repository. --calib: the camera file the run was given (its fx, fy, cx, cy, width, height); without it the
-dataset's camera-intrinsics.txt, as the run has it then. Needs numpy, OpenCV and Open3D (Debian's
-python3-numpy, python3-opencv, python3-open3d).
+dataset's camera-intrinsics.txt, as the run has it then. --cli: the cnnslam binary (default build/app/cnnslam
+of this checkout). Needs numpy and OpenCV (Debian's python3-numpy, python3-opencv).
 """
 import argparse
 import json
 import os
 import re
+import subprocess
 import sys
+import tempfile
 
 try:
     import cv2
     import numpy as np
-    import open3d as o3d
 except ImportError as e:
-    sys.exit(f"bench_model_bound: needs numpy, OpenCV and Open3D ({e}); use Debian's /usr/bin/python3")
+    sys.exit(f"bench_model_bound: needs numpy and OpenCV ({e}); use Debian's /usr/bin/python3")
 
-MAX_DEPTH_M = 4.0  # the reference's range, as `eval surface`'s
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "eval"))
+from bench_depth_misfit import read_keyframes  # noqa: E402  (keyframes.txt: frame index -> pose, id order)
+
+MAX_DEPTH_M = 4.0  # the Kinect depth taken for the scales, as `eval surface` takes it for its reference
 
 
 def fail(msg):
     sys.exit(f"bench_model_bound: {msg}")
-
-
-def read_keyframe_frames(path):
-    """Key-frame frame indices in the order of the file (key-frame ids 0, 1, ...; timestamps i / 30 s)."""
-    frames = []
-    try:
-        with open(path) as f:
-            for n, line in enumerate(f, 1):
-                if line.startswith("#") or not line.strip():
-                    continue
-                v = line.split()
-                try:
-                    if len(v) != 8:
-                        raise ValueError(f"expected 8 fields, got {len(v)}")
-                    frames.append(int(round(float(v[0]) * 30)))
-                except ValueError as e:
-                    fail(f"{path}:{n}: {e}")
-    except OSError as e:
-        fail(f"{path}: {e.strerror}")
-    if not frames:
-        fail(f"{path}: no key-frames")
-    return frames
 
 
 def read_png(path, factor):
@@ -95,7 +78,7 @@ def camera_from_yaml(path):
 
 
 def dataset_camera(dataset):
-    """The depth camera: camera-intrinsics.txt at the frames' size (7-Scenes' nominal 585/320/240 at 640x480,
+    """The dataset's camera (its depth camera's): camera-intrinsics.txt at the frames' size (7-Scenes' nominal 585/320/240 at 640x480,
     scaled to the frames' size, where the folder has no such file, as the reader does)."""
     first = f"{dataset}/frame-000000.depth.png"
     d = cv2.imread(first, cv2.IMREAD_UNCHANGED)
@@ -135,13 +118,34 @@ def back_project(depth, fx, fy, cx, cy, T_w_c):
     return X @ T_w_c[:3, :3].T + T_w_c[:3, 3]
 
 
-def measure(points, reference):
-    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
-    d = np.asarray(cloud.compute_point_cloud_distance(reference))
-    c = np.asarray(reference.compute_point_cloud_distance(cloud))
-    return {"points": len(points), "within": [float((d < t).mean()) for t in (0.02, 0.05, 0.10)],
-            "median_m": float(np.median(d)), "far_share": float((d > 1.0).mean()),
-            "completeness": float((c < 0.05).mean())}
+def write_model_ply(path, points):
+    """Points as a cnnslam model PLY (map/model_ply.h's layout, the one `eval surface` reads): positions only,
+    normals and colour 0, confidence 1, class -1."""
+    record = np.dtype([("xyz", "<f4", 3), ("n", "<f4", 3), ("rgb", "u1", 3), ("confidence", "<f4"), ("cls", "<i4")])
+    body = np.zeros(len(points), dtype=record)
+    body["xyz"], body["confidence"], body["cls"] = points, 1.0, -1
+    header = ("ply\nformat binary_little_endian 1.0\ncomment cnnslam model bound\n"
+              f"element vertex {len(points)}\n"
+              "property float x\nproperty float y\nproperty float z\n"
+              "property float nx\nproperty float ny\nproperty float nz\n"
+              "property uchar red\nproperty uchar green\nproperty uchar blue\n"
+              "property float confidence\nproperty int class\nend_header\n")
+    with open(path, "wb") as f:
+        f.write(header.encode())
+        f.write(body.tobytes())
+
+
+def eval_surface(cli, dataset, run, points, model_voxel, tmp):
+    """`cnnslam eval surface` on points already in the ground truth's frame: its JSON's "model" part."""
+    ply, out = os.path.join(tmp, "bound.ply"), os.path.join(tmp, "bound.json")
+    write_model_ply(ply, points)
+    r = subprocess.run([cli, "eval", "surface", "--dataset", dataset, "--run", run, "--model", ply, "--align", "none",
+                        "--model-voxel", str(model_voxel), "--json", out], capture_output=True, text=True)
+    if r.returncode != 0:
+        last = (r.stderr.strip() or r.stdout.strip() or "no message").splitlines()[-1]
+        fail(f"{cli} eval surface: exit {r.returncode}: {last}")
+    with open(out) as f:
+        return json.load(f)["model"]
 
 
 def main():
@@ -150,7 +154,10 @@ def main():
     ap.add_argument("run")
     ap.add_argument("--dataset")
     ap.add_argument("--calib")
+    ap.add_argument("--cli", default=os.path.join(here, "../../build/app/cnnslam"))
     a = ap.parse_args()
+    if not os.access(a.cli, os.X_OK):
+        fail(f"{a.cli}: not found (build first, or give --cli)")
     run_json = os.path.join(a.run, "run.json")
     try:
         with open(run_json) as f:
@@ -169,21 +176,15 @@ def main():
             return
     if not os.path.isdir(dataset):
         fail(f"{dataset}: not a folder")
-    depth_camera = dataset_camera(dataset)
-    colour_camera = camera_from_yaml(a.calib) if a.calib else depth_camera
+    colour_camera = camera_from_yaml(a.calib) if a.calib else dataset_camera(dataset)
     kf_cam = scaled(colour_camera, width, height)
-    frames = read_keyframe_frames(os.path.join(a.run, "keyframes.txt"))
-
-    ref_pts = []
-    for i in range(0, n_frames, 5):
-        T = gt_pose(dataset, i)
-        if T is not None:
-            ref_pts.append(back_project(sensor_depth(dataset, i), *depth_camera[:4], T))
-    if not ref_pts:
-        fail(f"{dataset}: no frame with a ground-truth pose")
-    reference = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.concatenate(ref_pts))).voxel_down_sample(0.02)
-    print(f"reference: {len(reference.points)} points (2 cm voxels) from every 5th of {n_frames} frames of {dataset}; "
-          f"{len(frames)} key-frames at {width}x{height}, f = {kf_cam[0]:.1f} px")
+    keyframes_txt = os.path.join(a.run, "keyframes.txt")
+    if not os.path.isfile(keyframes_txt):
+        fail(f"{keyframes_txt}: missing")
+    frames = list(read_keyframes(keyframes_txt))
+    if not frames:
+        fail(f"{keyframes_txt}: no key-frames")
+    print(f"{dataset}, {n_frames} frames: {len(frames)} key-frames at {width}x{height}, f = {kf_cam[0]:.1f} px")
     print()
     print("| key-frame depth | points | within 2 / 5 / 10 cm | median | further than 1 m | completeness (5 cm) |")
     print("| --- | --- | --- | --- | --- | --- |")
@@ -215,12 +216,12 @@ def main():
         if not pts:
             continue
         cloud = np.concatenate(pts)
-        voxels = np.asarray(o3d.geometry.PointCloud(o3d.utility.Vector3dVector(cloud)).voxel_down_sample(0.02).points)
-        for label, p in ((kind, cloud), (f"{kind}, 2 cm", voxels)):
-            r = measure(p, reference)
-            within = " / ".join(f"{100 * w:.1f}" for w in r["within"])
-            print(f"| {label} | {r['points']} | {within}% | {100 * r['median_m']:.1f} cm | {100 * r['far_share']:.2f}% "
-                  f"| {100 * r['completeness']:.1f}% |")
+        with tempfile.TemporaryDirectory(prefix="cnnslam_bound_") as tmp:
+            for label, voxel in ((kind, 0.0), (f"{kind}, 2 cm", 0.02)):
+                m = eval_surface(a.cli, dataset, a.run, cloud, voxel, tmp)
+                within = " / ".join(f"{100 * w['share']:.1f}" for w in m["within"])
+                print(f"| {label} | {m['points']} | {within}% | {100 * m['median_m']:.1f} cm "
+                      f"| {100 * m['far_share']:.2f}% | {100 * m['completeness_share']:.1f}% |")
 
 
 if __name__ == "__main__":
