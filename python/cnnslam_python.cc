@@ -176,17 +176,17 @@ class PySystem {
   py::list keyframes() const {
     py::list out;
     const auto poses = system_->keyframePoses();
-    const auto& maps = system_->keyframeMaps().maps();
     for (const auto& [id, S] : poses) {
       py::dict kf;
       kf["id"] = id;
       kf["pose"] = matrix4(S.toSE3());
       kf["scale"] = S.scale();  // world units per depth unit (1 for a metric map)
-      const auto m = maps.find(id);
-      if (m != maps.end()) {
-        kf["frame_index"] = m->second.frame_index;
-        kf["depth"] = image(m->second.final_depth);
-        kf["network_depth"] = image(m->second.network_depth);
+      if (const auto k = system_->keyframes().find(id)) {
+        kf["frame_index"] = k->frame_index;
+        if (!k->final_depth_m.empty()) {
+          kf["depth"] = image(k->final_depth_m);
+          kf["network_depth"] = image(k->network_depth_m);
+        }
       }
       out.append(kf);
     }

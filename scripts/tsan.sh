@@ -17,7 +17,7 @@ export TSAN_OPTIONS="halt_on_error=1 exitcode=66 suppressions=$PWD/.ci/tsan.supp
 "$build/tests/publish/test_publish"
 "$build/tests/util/test_util" --gtest_filter='Worker.*'
 "$build/tests/system/test_system" \
-  --gtest_filter='KeyframeGraph.*:Monocular.DestroyedWithAPredictionRunning-KeyframeGraph.LoopClosureRemovesDrift:KeyframeGraph.FeatureRotationsRemoveMostOfARotationDrift:KeyframeGraph.BundleAdjustmentRemovesMostOfADriftInRotationAndDirectionOfTravel'
+  --gtest_filter='KeyframeGraph.*:KeyframeStore.*:Monocular.DestroyedWithAPredictionRunning-KeyframeGraph.LoopClosureRemovesDrift:KeyframeGraph.FeatureRotationsRemoveMostOfARotationDrift:KeyframeGraph.BundleAdjustmentRemovesMostOfADriftInRotationAndDirectionOfTravel'
 work=$(mktemp -d /tmp/cnnslam_tsan.XXXXXX)
 trap 'rm -rf "$work"' EXIT
 # The sequence is written by the normal build if there is one (GDAL's TIFF writer is slow under TSan).

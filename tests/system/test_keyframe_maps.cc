@@ -1,5 +1,5 @@
-// KeyframeMaps' depth correction on the base each correction names, with the maps kept in memory and
-// read back from their PNGs (a run without ground truth keeps none).
+// KeyframeMaps' depth correction on the base each correction names, with the maps kept in the key-frame
+// store and read back from their PNGs (where the store kept none).
 #include "cnnslam/system/keyframe_maps.h"
 
 #include <gtest/gtest.h>
@@ -31,11 +31,16 @@ depth::ChosenCorrection uniform(double factor, depth::CorrectionBase base) {
 TEST(KeyframeMaps, CorrectsTheDepthEachCorrectionNamesKeptOrReadBack) {
   for (const bool keep : {true, false}) {
     test::TempDir dir;
-    KeyframeMaps outputs(dir / "keyframes", 5000.0, keep);
-    outputs.onKeyframe(report(1));
-    outputs.onKeyframe(report(2));
-    outputs.applyDepthCorrections({{1, uniform(1.5, depth::CorrectionBase::Network)},
-                                   {2, uniform(1.5, depth::CorrectionBase::Refined)}});
+    KeyframeStore store;
+    KeyframeMaps outputs(dir / "keyframes", 5000.0, store);
+    for (const int id : {1, 2}) {
+      if (keep) store.onKeyframe(report(id));
+      outputs.onKeyframe(report(id));
+    }
+    const std::map<int, depth::ChosenCorrection> corrections = {{1, uniform(1.5, depth::CorrectionBase::Network)},
+                                                                {2, uniform(1.5, depth::CorrectionBase::Refined)}};
+    store.applyDepthCorrections(corrections);
+    outputs.applyDepthCorrections(corrections);
     auto at = [&](const std::string& name) {
       return io::readDepthImage(dir / "keyframes" / name, 5000.0).at<float>(15, 20);
     };
@@ -43,17 +48,28 @@ TEST(KeyframeMaps, CorrectsTheDepthEachCorrectionNamesKeptOrReadBack) {
     EXPECT_NEAR(at("kf_000002_depth.png"), 3.0f, 1e-3) << "the refined 2.0 x 1.5, keep " << keep;
     EXPECT_NEAR(at("kf_000001_refined.png"), 2.0f, 1e-3) << "the refined depth stays beside it";
     EXPECT_NEAR(at("kf_000001_network.png"), 1.0f, 1e-3);
+    if (keep) {
+      EXPECT_NEAR(store.find(1)->final_depth_m.at<float>(15, 20), 1.5f, 1e-5) << "the store's final depth";
+    }
   }
 }
 
 TEST(KeyframeMaps, ANetworkCorrectionWithoutNetworkDepthLeavesTheKeyframeAsRefined) {
   test::TempDir dir;
-  KeyframeMaps outputs(dir / "keyframes", 5000.0, false);
-  publish::KeyframeReport r = report(4);
-  r.network_depth_m.release();  // a depth sensor's key-frame, say
-  outputs.onKeyframe(r);
-  outputs.applyDepthCorrections({{4, uniform(1.5, depth::CorrectionBase::Network)}});
-  EXPECT_NEAR(io::readDepthImage(dir / "keyframes" / "kf_000004_depth.png", 5000.0).at<float>(3, 3), 2.0f, 1e-3);
+  for (const bool keep : {true, false}) {
+    KeyframeStore store(KeyframeStoreRetention{keep, false});
+    KeyframeMaps outputs(dir / "keyframes", 5000.0, store);
+    publish::KeyframeReport r = report(4);
+    r.network_depth_m.release();  // a depth sensor's key-frame, say
+    store.onKeyframe(r);
+    outputs.onKeyframe(r);
+    const std::map<int, depth::ChosenCorrection> corrections = {{4, uniform(1.5, depth::CorrectionBase::Network)}};
+    store.applyDepthCorrections(corrections);
+    outputs.applyDepthCorrections(corrections);
+    EXPECT_NEAR(io::readDepthImage(dir / "keyframes" / "kf_000004_depth.png", 5000.0).at<float>(3, 3), 2.0f, 1e-3);
+    EXPECT_FALSE(store.find(4)->depth_corrected);
+    EXPECT_EQ(store.find(4)->refined_depth_m.empty(), !keep) << "a sensor key-frame's maps kept only when asked";
+  }
 }
 
 }  // namespace

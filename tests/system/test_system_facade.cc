@@ -82,7 +82,18 @@ TEST(System, ARenderedSequenceTrackedThroughTheFacade) {
   EXPECT_EQ(slam.trajectory().size(), 90u);
   EXPECT_EQ(static_cast<int>(slam.keyframeTrajectory().size()), slam.stats().keyframes);
   EXPECT_EQ(static_cast<int>(slam.keyframePoses().size()), slam.stats().keyframes);
-  EXPECT_EQ(static_cast<int>(slam.keyframeMaps().maps().size()), slam.stats().keyframes);
+  // One record per key-frame, each finished with its maps and placed where the graph put it.
+  const std::vector<system::StoredKeyframe> stored = slam.keyframes().all();
+  EXPECT_EQ(static_cast<int>(stored.size()), slam.stats().keyframes);
+  const auto poses = slam.keyframePoses();
+  for (const system::StoredKeyframe& k : stored) {
+    EXPECT_TRUE(k.final) << k.id;
+    EXPECT_FALSE(k.final_depth_m.empty()) << k.id;
+    EXPECT_GT(k.optimisation, 0) << k.id;
+    ASSERT_TRUE(poses.count(k.id)) << k.id;
+    EXPECT_LT((k.S_w_kf.translation() - poses.at(k.id).translation()).norm(), 1e-12) << k.id;
+    EXPECT_TRUE(k.image_bgr.empty()) << "images are kept only for a map to save";
+  }
   EXPECT_GT(slam.model().points().size(), 1000u);
   const nlohmann::json report = slam.report();
   EXPECT_EQ(report["counts"]["frames"], 90);

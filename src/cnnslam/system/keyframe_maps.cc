@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <opencv2/imgproc.hpp>
@@ -15,8 +16,8 @@
 namespace cnnslam::system {
 namespace fs = std::filesystem;
 
-KeyframeMaps::KeyframeMaps(fs::path dir, double depth_factor, bool keep_for_evaluation)
-    : dir_(std::move(dir)), depth_factor_(depth_factor), keep_(keep_for_evaluation) {}
+KeyframeMaps::KeyframeMaps(fs::path dir, double depth_factor, const KeyframeStore& store)
+    : dir_(std::move(dir)), depth_factor_(depth_factor), store_(store) {}
 
 namespace {
 // DIR/kf_NNNNNN: the stem of a key-frame's files.
@@ -29,14 +30,7 @@ fs::path keyframeBase(const fs::path& dir, int id) {
 }  // namespace
 
 void KeyframeMaps::onKeyframe(const publish::KeyframeReport& r) {
-  if (!r.final || r.depth_m.empty()) return;
-  if (keep_) {
-    Maps& m = maps_[r.id];
-    m.frame_index = r.frame_index;
-    m.final_depth = m.refined_depth = r.depth_m;
-    m.network_depth = r.network_depth_m;
-  }
-  if (dir_.empty()) return;
+  if (!r.final || r.depth_m.empty() || dir_.empty()) return;
   std::error_code ec;
   fs::create_directories(dir_, ec);
   util::requireDirectory(dir_, "key-frame folder");
@@ -63,23 +57,19 @@ void KeyframeMaps::onKeyframe(const publish::KeyframeReport& r) {
 
 void KeyframeMaps::applyDepthCorrections(const std::map<int, depth::ChosenCorrection>& corrections) {
   for (const auto& [id, chosen] : corrections) {
-    const bool written = written_.count(id) > 0;
-    const auto it = maps_.find(id);
-    if (!written && it == maps_.end()) continue;
-    const fs::path base = written ? keyframeBase(dir_, id) : fs::path();
-    // The maps kept for the evaluation, else the written file (16 bits: 0.2 mm at 5000 per unit).
-    const bool on_network = chosen.base == depth::CorrectionBase::Network;
-    cv::Mat dense;
-    if (it != maps_.end()) {
-      dense = on_network ? it->second.network_depth : it->second.refined_depth;
+    if (written_.count(id) == 0) continue;
+    const fs::path base = keyframeBase(dir_, id);
+    cv::Mat corrected;
+    if (const auto kf = store_.find(id); kf && kf->depth_corrected) {
+      corrected = kf->final_depth_m;
     } else {
-      const fs::path png = base.string() + (on_network ? "_network.png" : "_depth.png");
-      if (fs::exists(png)) dense = io::readDepthImage(png, depth_factor_);
+      // The store kept no maps of it: the written file (16 bits: 0.2 mm at 5000 per unit).
+      const fs::path png = base.string() + (chosen.base == depth::CorrectionBase::Network ? "_network.png" : "_depth.png");
+      if (!fs::exists(png)) continue;  // a correction on the network's depth for a key-frame without one
+      const cv::Mat dense = io::readDepthImage(png, depth_factor_);
+      if (dense.empty()) continue;
+      corrected = chosen.correction.apply(dense);
     }
-    if (dense.empty()) continue;  // a correction on the network's depth for a key-frame without one
-    const cv::Mat corrected = chosen.correction.apply(dense);
-    if (it != maps_.end()) it->second.final_depth = corrected;
-    if (!written) continue;
     // The refined depth first (its file as written, copied: no second encoding), so that a failure between
     // the two leaves both.
     util::copyFileAtomic(base.string() + "_depth.png", base.string() + "_refined.png");
@@ -90,13 +80,18 @@ void KeyframeMaps::applyDepthCorrections(const std::map<int, depth::ChosenCorrec
 
 nlohmann::json KeyframeMaps::evaluate(const std::map<int, cv::Mat>& gt_depth_by_frame, double map_to_metric,
                                          std::string* table) const {
-  if (gt_depth_by_frame.empty() || maps_.empty()) return {};
+  const std::vector<StoredKeyframe> keyframes = store_.all();
+  const bool any = std::any_of(keyframes.begin(), keyframes.end(),
+                               [](const StoredKeyframe& k) { return !k.refined_depth_m.empty(); });
+  if (gt_depth_by_frame.empty() || !any) return {};
   eval::DepthMetricsAccumulator acc[3][2];  // [network, refined, final][run scale, per-key-frame median scale]
-  for (const auto& [id, m] : maps_) {
+  for (const StoredKeyframe& m : keyframes) {
+    if (m.refined_depth_m.empty()) continue;  // not final, or its maps not kept
+    const int id = m.id;
     const auto found = gt_depth_by_frame.find(m.frame_index);
     if (found == gt_depth_by_frame.end()) continue;
     const cv::Mat& gt = found->second;
-    const cv::Mat* est[3] = {&m.network_depth, &m.refined_depth, &m.final_depth};
+    const cv::Mat* est[3] = {&m.network_depth_m, &m.refined_depth_m, &m.final_depth_m};
     for (int e = 0; e < 3; ++e) {
       if (est[e]->empty()) continue;
       eval::DepthMetricsOptions o;

@@ -1,8 +1,8 @@
 #pragma once
-// The key-frames' depth maps of a run: each key-frame's final (refined) depth and its uncertainty, kept in
-// memory and/or written to DIR as 16-bit PNGs plus a colour PNG, and, where the input has depth ground truth,
-// the depth accuracy of the key-frames as the paper's Fig. 3 / Table 1 count it: the network's own depth vs
-// the final one, side by side.
+// The key-frames' depth maps of a run: each key-frame's final (refined) depth and its uncertainty written to
+// DIR as 16-bit PNGs plus a colour PNG, and, where the input has depth ground truth, the depth accuracy of the
+// key-frames (their maps as the key-frame store keeps them) as the paper's Fig. 3 / Table 1 count it: the
+// network's own depth vs the final one, side by side.
 #include <filesystem>
 #include <map>
 #include <set>
@@ -11,6 +11,7 @@
 
 #include "cnnslam/depth/depth_correction.h"
 #include "cnnslam/publish/output_sink.h"
+#include "cnnslam/system/keyframe_store.h"
 
 namespace cnnslam::system {
 
@@ -18,9 +19,9 @@ class KeyframeMaps : public publish::OutputSink {
  public:
   // Depth PNGs hold depth x depth_factor (the TUM convention, 5000 per map unit; metres when the map is
   // metric) and the standard deviation x depth_factor.
-  // keep_in_memory: keep every key-frame's maps for evaluate() and maps() (else only files are written, so a
-  // long live run does not grow). An empty `dir`: no files.
-  explicit KeyframeMaps(std::filesystem::path dir, double depth_factor = 5000.0, bool keep_in_memory = true);
+  // An empty `dir`: no files. `store` (which outlives this) holds the maps evaluate() compares and the
+  // corrected depth applyDepthCorrections() writes.
+  KeyframeMaps(std::filesystem::path dir, double depth_factor, const KeyframeStore& store);
   void onKeyframe(const publish::KeyframeReport& report) override;
 
 
@@ -32,26 +33,19 @@ class KeyframeMaps : public publish::OutputSink {
   // The pose graph's scale of each key-frame (its depth in world units is scale x its map), for evaluate().
   void setKeyframeScales(std::map<int, double> scales) { keyframe_scales_ = std::move(scales); }
   // Corrections of key-frames' final depth by the pose graph's bundle adjustment (depth/depth_correction.h),
-  // each on the refined or the network's depth as it says: applied to the kept maps and written over their
-  // depth PNGs (the refined depth before it stays as *_refined.png). Evaluation then counts network, refined
-  // and final (corrected) depth.
+  // each on the refined or the network's depth as it says, written over their depth PNGs (the refined depth
+  // before it stays as *_refined.png): the store's corrected depth (KeyframeStore::applyDepthCorrections
+  // first), else the correction applied to the written file. Evaluation then counts network, refined and
+  // final (corrected) depth.
   void applyDepthCorrections(const std::map<int, depth::ChosenCorrection>& corrections);
   nlohmann::json evaluate(const std::map<int, cv::Mat>& gt_depth_by_frame, double map_to_metric,
                           std::string* table = nullptr) const;
 
-  struct Maps {
-    int frame_index = 0;
-    cv::Mat network_depth, refined_depth, final_depth;
-  };
-  // The kept maps by key-frame id (empty unless keep_in_memory).
-  const std::map<int, Maps>& maps() const { return maps_; }
-
  private:
   std::filesystem::path dir_;
   double depth_factor_;
-  bool keep_;
+  const KeyframeStore& store_;
   bool warned_clipping_ = false;
-  std::map<int, Maps> maps_;
   std::map<int, double> keyframe_scales_;
   std::set<int> written_;  // key-frames whose depth PNG is written
 };

@@ -133,10 +133,6 @@ void ModelBuilder::onKeyframe(const publish::KeyframeReport& r) {
   keyframes_[r.id] = {r.frame_index, r.T_w_kf};
   parents_[r.id] = r.parent_id;
   live_stale_ = true;
-  // The maps are shared with the report (no copy); the network's over the refined is taken only where a
-  // correction on the network's depth asks for it.
-  if (!r.network_depth_m.empty() && r.network_depth_m.size() == r.depth_m.size())
-    depths_[r.id] = {r.depth_m, r.network_depth_m};
   fuseLive();
 }
 
@@ -149,15 +145,21 @@ void ModelBuilder::setKeyframePoses(const std::map<int, geometry::Sim3>& S_w_kf)
   }
 }
 
-void ModelBuilder::applyDepthCorrections(const std::map<int, depth::ChosenCorrection>& corrections) {
+void ModelBuilder::applyDepthCorrections(const std::map<int, depth::ChosenCorrection>& corrections,
+                                         const KeyframeStore& store) {
   for (const auto& [id, chosen] : corrections) {
     const depth::DepthCorrection& c = chosen.correction;
-    const std::pair<cv::Mat, cv::Mat>* maps = nullptr;  // (refined, network) for a correction on the network's
+    // (refined, network) for a correction on the network's depth: the refined depth the model's points were
+    // made of (the key-frame's latest final report, as the store holds it) and the network's.
+    std::optional<std::pair<cv::Mat, cv::Mat>> network_maps;
     if (chosen.base == depth::CorrectionBase::Network) {
-      const auto it = depths_.find(id);
-      if (it == depths_.end()) continue;  // not a network key-frame: nothing to correct
-      maps = &it->second;
+      const std::optional<StoredKeyframe> k = store.find(id);
+      if (!k || k->network_depth_m.empty() || k->refined_depth_m.empty() ||
+          k->network_depth_m.size() != k->refined_depth_m.size())
+        continue;  // not a network key-frame: nothing to correct
+      network_maps.emplace(k->refined_depth_m, k->network_depth_m);
     }
+    const std::pair<cv::Mat, cv::Mat>* maps = network_maps ? &*network_maps : nullptr;
     model_.scaleKeyframeDepth(id, [&c, maps](float u, float v) {
       float factor = static_cast<float>(std::exp(c.logRatio(u, v)));
       if (maps) {

@@ -19,6 +19,7 @@
 #include "cnnslam/map/global_model.h"
 #include "cnnslam/map/model_mesh.h"
 #include "cnnslam/publish/output_sink.h"
+#include "cnnslam/system/keyframe_store.h"
 
 namespace cnnslam::system {
 
@@ -52,8 +53,9 @@ class ModelBuilder : public publish::OutputSink {
   // Re-places key-frames after the pose graph (before write()); unknown ids are ignored.
   void setKeyframePoses(const std::map<int, geometry::Sim3>& S_w_kf);
   // Key-frames' depth corrected after the pose graph's bundle adjustment (before write()): their points
-  // re-scaled along their rays to the corrected refined or network depth, as each correction says.
-  void applyDepthCorrections(const std::map<int, depth::ChosenCorrection>& corrections);
+  // re-scaled along their rays to the corrected refined or network depth, as each correction says (the
+  // network's and the refined depth from `store`).
+  void applyDepthCorrections(const std::map<int, depth::ChosenCorrection>& corrections, const KeyframeStore& store);
 
   // Fuses the model (after the poses and corrections) and meshes it. Returns its summary for run.json.
   nlohmann::json fuse();
@@ -73,9 +75,6 @@ class ModelBuilder : public publish::OutputSink {
   map::GlobalModel model_;
   std::optional<map::MeshSettings> mesh_settings_;
   std::map<int, std::pair<int, geometry::SE3>> keyframes_;  // id -> (frame index, pose)
-  // id -> (the refined depth the model holds, the network's), for a correction on the network's depth;
-  // none without a network.
-  std::map<int, std::pair<cv::Mat, cv::Mat>> depths_;
   std::vector<map::ModelPoint> points_;                     // after fuse()
   map::ModelMesh mesh_;                                     // after fuse()
   double segment_ms_ = 0;

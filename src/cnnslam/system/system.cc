@@ -26,13 +26,9 @@ double median(const std::vector<double>& v) { return eval::percentile(v, 0.5); }
 
 }  // namespace
 
-// Logs the first tracking failures (the rest are counted in the summary) and keeps the key-frames' poses
-// as the odometry made them, by id.
+// Logs the first tracking failures (the rest are counted in the summary).
 class System::RunLog : public publish::OutputSink {
  public:
-  void onKeyframe(const publish::KeyframeReport& r) override {
-    if (!r.final) keyframe_poses.emplace(r.id, r.T_w_kf);
-  }
   void onFrame(const publish::FrameReport& r) override {
     if (r.tracked || r.failure.empty()) return;
     if (logged_ < 5)
@@ -40,7 +36,6 @@ class System::RunLog : public publish::OutputSink {
                    r.usable_share, r.residual_rms);
     if (++logged_ == 5) spdlog::warn("(further tracking failures are counted in the summary only)");
   }
-  std::map<int, geometry::SE3> keyframe_poses;
 
  private:
   int logged_ = 0;
@@ -150,11 +145,14 @@ System::System(const camera::PinholeCamera& input_camera, SystemConfig config, S
   settings.track_frame_depth = mode_ == "sensor";
 
   run_log_ = std::make_unique<RunLog>();
+  // The key-frame store first: the sinks after it may read what a report has just put there.
+  const bool keep = maps.keep == KeyframeMapOptions::Keep::Always || (monocular() && input_.has_depth);
+  store_ = std::make_unique<KeyframeStore>(KeyframeStoreRetention{keep, false});
+  sinks_.add(store_.get());
   sinks_.add(&recorder_);
   sinks_.add(run_log_.get());
   // Writing key-frame maps and fusing (and segmenting) key-frames into the model run off the frame thread.
-  const bool keep = maps.keep == KeyframeMapOptions::Keep::Always || (monocular() && input_.has_depth);
-  keyframe_maps_ = std::make_unique<KeyframeMaps>(maps.folder, maps.depth_png_factor, keep);
+  keyframe_maps_ = std::make_unique<KeyframeMaps>(maps.folder, maps.depth_png_factor, *store_);
   keyframe_writer_ = std::make_unique<publish::AsyncSink>(*keyframe_maps_, "key-frame maps");
   sinks_.add(keyframe_writer_.get());
   odometry_ = std::make_unique<Odometry>(input_camera, settings, *depth_source_, sinks_);
@@ -186,23 +184,6 @@ System::System(const camera::PinholeCamera& input_camera, SystemConfig config, S
   }
 }
 
-// Keeps each key-frame's final depth and images for saveMap().
-class System::MapRecorder : public publish::OutputSink {
- public:
-  void onKeyframe(const publish::KeyframeReport& r) override {
-    if (!r.final || r.depth_m.empty() || r.image_bgr.empty()) return;
-    MapKeyframe& k = keyframes[r.id];
-    k.id = r.id;
-    k.timestamp_s = r.timestamp_s;
-    k.T_w_kf = r.T_w_kf;
-    k.depth_m = r.depth_m;  // the report's own copies
-    k.depth_var_m2 = r.depth_var_m2;
-    cv::cvtColor(r.image_bgr, k.gray8, cv::COLOR_BGR2GRAY);
-    k.gray8_detail = r.gray8_detail;
-  }
-  std::map<int, MapKeyframe> keyframes;
-};
-
 System::~System() = default;
 
 void System::loadMap(const std::filesystem::path& dir) {
@@ -216,26 +197,33 @@ void System::loadMap(const std::filesystem::path& dir) {
 
 void System::recordMap() {
   if (started_) throw Error("System::recordMap: before the first frame");
-  if (map_recorder_) return;
-  map_recorder_ = std::make_unique<MapRecorder>();
-  sinks_.add(map_recorder_.get());
+  recording_map_ = true;
+  KeyframeStoreRetention retention = store_->retention();
+  retention.images = true;
+  store_->setRetention(retention);
 }
 
 void System::saveMap(const std::filesystem::path& dir) const {
-  if (!map_recorder_) throw Error(dir, "the run did not record its map (System::recordMap before the first frame)");
+  if (!recording_map_) throw Error(dir, "the run did not record its map (System::recordMap before the first frame)");
   if (!finished_) throw Error(dir, "a map is saved after finish()");
   SavedMap map;
   map.camera = odometry_->processingCamera();
   const std::map<int, geometry::Sim3> poses = keyframePoses();
-  for (const auto& [id, recorded] : map_recorder_->keyframes) {
-    const auto pose = poses.find(id);
+  for (const StoredKeyframe& stored : store_->all()) {
+    // Each key-frame's refined depth of its latest final report (a depth correction is not saved).
+    if (!stored.final || stored.refined_depth_m.empty() || stored.image_bgr.empty()) continue;
+    const auto pose = poses.find(stored.id);
     if (pose == poses.end()) continue;
-    MapKeyframe k = recorded;
+    MapKeyframe k;
+    k.id = stored.id;
+    k.timestamp_s = stored.timestamp_s;
     // The graph's pose; its scale goes into the depth, so the map is in one frame and one unit.
     k.T_w_kf = pose->second.toSE3();
     const double s = pose->second.scale();
-    k.depth_m = recorded.depth_m * s;
-    if (!recorded.depth_var_m2.empty()) k.depth_var_m2 = recorded.depth_var_m2 * (s * s);
+    k.depth_m = stored.refined_depth_m * s;
+    if (!stored.depth_var_m2.empty()) k.depth_var_m2 = stored.depth_var_m2 * (s * s);
+    cv::cvtColor(stored.image_bgr, k.gray8, cv::COLOR_BGR2GRAY);
+    k.gray8_detail = stored.gray8_detail;
     map.keyframes.push_back(std::move(k));
   }
   if (map.keyframes.empty()) throw Error(dir, "the run made no key-frame to save");
@@ -337,7 +325,8 @@ std::string System::finish(bool after_error) {
       try {
         // The model first: a full disk does not stop it (a spill file that cannot take a correction keeps the
         // key-frame in memory); the maps' files may fail there, leaving each file valid.
-        model_->applyDepthCorrections(corrections);
+        store_->applyDepthCorrections(corrections);
+        model_->applyDepthCorrections(corrections, *store_);
         keyframe_maps_->applyDepthCorrections(corrections);
       } catch (const std::exception& e) {
         correction_error = e.what();
@@ -405,7 +394,7 @@ std::string System::buildModel() {
 std::map<int, geometry::Sim3> System::keyframePoses() const {
   if (graph_used_) return graph_->keyframePoses();
   std::map<int, geometry::Sim3> out;
-  for (const auto& [id, T] : run_log_->keyframe_poses) out[id] = geometry::Sim3::fromSE3(T);
+  for (const StoredKeyframe& k : store_->all()) out[k.id] = geometry::Sim3::fromSE3(k.T_w_kf_odometry);
   return out;
 }
 

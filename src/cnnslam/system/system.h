@@ -30,6 +30,7 @@
 #include "cnnslam/publish/recorder.h"
 #include "cnnslam/system/cnn_depth_source.h"
 #include "cnnslam/system/keyframe_graph.h"
+#include "cnnslam/system/keyframe_store.h"
 #include "cnnslam/system/model_builder.h"
 #include "cnnslam/system/odometry.h"
 #include "cnnslam/tracking/keyframe_policy.h"
@@ -104,8 +105,8 @@ struct SystemInput {
   std::string describe;    // for messages ("" = "the input")
 };
 
-// Where the system keeps its key-frame maps: in memory (for evaluate(), Python's keyframes()) and/or as
-// files in `folder` ("" = none).
+// Where the system keeps its key-frame maps: in memory (the key-frame store's: for evaluate(), Python's
+// keyframes()) and/or as files in `folder` ("" = none).
 struct KeyframeMapOptions {
   std::filesystem::path folder;
   // Kept in memory always, or only where evaluateRun() can use them: a monocular run on an input with depth
@@ -171,6 +172,9 @@ class System {
   // The key-frames' poses after the pose graph (the odometry's without one), by id.
   std::map<int, geometry::Sim3> keyframePoses() const;
   const KeyframeMaps& keyframeMaps() const { return *keyframe_maps_; }
+  // Every key-frame of the run: its poses (the odometry's, the latest optimised), its maps as
+  // KeyframeMapOptions keeps them, its final depth after the corrections (after finish()).
+  const KeyframeStore& keyframes() const { return *store_; }
   const ModelBuilder& model() const { return *model_; }
 
   // For run.json: the stages' counts and settings (pose graph, depth network, counts, timing per stage,
@@ -188,8 +192,9 @@ class System {
   std::unique_ptr<cnn::OnnxSegmenter> segmenter_;
   std::unique_ptr<KeyframeDepthSource> depth_source_;
   class RunLog;
-  class MapRecorder;
-  std::unique_ptr<MapRecorder> map_recorder_;
+  // Every key-frame of the run, one record each (the first sink).
+  std::unique_ptr<KeyframeStore> store_;
+  bool recording_map_ = false;
   publish::Recorder recorder_;
   std::unique_ptr<RunLog> run_log_;
   publish::SinkList sinks_;
