@@ -31,10 +31,12 @@ depth::ChosenCorrection uniform(double factor, depth::CorrectionBase base) {
 TEST(KeyframeMaps, CorrectsTheDepthEachCorrectionNamesKeptOrReadBack) {
   for (const bool keep : {true, false}) {
     test::TempDir dir;
-    KeyframeStore store;
+    // As the system wires them: the store first. Not keeping the maps (a run without ground truth), it
+    // still holds a network key-frame's, but corrects none: the files are corrected from themselves.
+    KeyframeStore store(KeyframeStoreRetention{keep, false});
     KeyframeMaps outputs(dir / "keyframes", 5000.0, store);
     for (const int id : {1, 2}) {
-      if (keep) store.onKeyframe(report(id));
+      store.onKeyframe(report(id));
       outputs.onKeyframe(report(id));
     }
     const std::map<int, depth::ChosenCorrection> corrections = {{1, uniform(1.5, depth::CorrectionBase::Network)},
@@ -48,6 +50,7 @@ TEST(KeyframeMaps, CorrectsTheDepthEachCorrectionNamesKeptOrReadBack) {
     EXPECT_NEAR(at("kf_000002_depth.png"), 3.0f, 1e-3) << "the refined 2.0 x 1.5, keep " << keep;
     EXPECT_NEAR(at("kf_000001_refined.png"), 2.0f, 1e-3) << "the refined depth stays beside it";
     EXPECT_NEAR(at("kf_000001_network.png"), 1.0f, 1e-3);
+    EXPECT_EQ(store.find(1)->depth_corrected, keep);
     if (keep) {
       EXPECT_NEAR(store.find(1)->final_depth_m.at<float>(15, 20), 1.5f, 1e-5) << "the store's final depth";
     }
@@ -55,8 +58,8 @@ TEST(KeyframeMaps, CorrectsTheDepthEachCorrectionNamesKeptOrReadBack) {
 }
 
 TEST(KeyframeMaps, ANetworkCorrectionWithoutNetworkDepthLeavesTheKeyframeAsRefined) {
-  test::TempDir dir;
   for (const bool keep : {true, false}) {
+    test::TempDir dir;
     KeyframeStore store(KeyframeStoreRetention{keep, false});
     KeyframeMaps outputs(dir / "keyframes", 5000.0, store);
     publish::KeyframeReport r = report(4);

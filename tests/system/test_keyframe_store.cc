@@ -49,7 +49,7 @@ TEST(KeyframeStore, KeepsAKeyframesFirstPoseAndItsLatestFinalMapsWithoutCopies) 
   EXPECT_EQ(k.refined_depth_m.data, done.depth_m.data) << "shared with the report, not copied";
   EXPECT_EQ(k.final_depth_m.data, done.depth_m.data);
   EXPECT_EQ(k.network_depth_m.data, done.network_depth_m.data);
-  EXPECT_TRUE(k.image_bgr.empty() && k.depth_var_m2.empty()) << "images only for a map to save";
+  EXPECT_TRUE(k.gray8.empty() && k.depth_var_m2.empty()) << "images only for a map to save";
   EXPECT_EQ(store.size(), 1u);
   EXPECT_FALSE(store.find(2));
 }
@@ -61,11 +61,20 @@ TEST(KeyframeStore, KeepsMapsAndImagesAsItsRetentionSays) {
   EXPECT_TRUE(store.find(1)->refined_depth_m.empty()) << "an RGB-D live run does not keep its maps";
   EXPECT_TRUE(store.find(1)->final);
   EXPECT_FALSE(store.find(2)->refined_depth_m.empty()) << "a network key-frame's are kept for its correction";
+  // Not corrected: a corrected copy of each map is kept only where the maps are (the files correct themselves).
+  store.applyDepthCorrections({{2, uniform(1.5, depth::CorrectionBase::Refined)}});
+  EXPECT_FALSE(store.find(2)->depth_corrected);
+  EXPECT_EQ(store.find(2)->final_depth_m.data, store.find(2)->refined_depth_m.data);
+  // A map to save: every key-frame's depth, variance and grey images, a sensor's too.
   store.setRetention({false, true});
   EXPECT_TRUE(store.retention().images);
-  store.onKeyframe(report(3, true, 2.0f));
-  EXPECT_FALSE(store.find(3)->image_bgr.empty());
-  EXPECT_FALSE(store.find(3)->depth_var_m2.empty());
+  store.onKeyframe(report(3, true, 2.0f, /*network=*/false));
+  const StoredKeyframe k = *store.find(3);
+  EXPECT_FALSE(k.refined_depth_m.empty());
+  EXPECT_FALSE(k.depth_var_m2.empty());
+  ASSERT_EQ(k.gray8.type(), CV_8UC1);
+  EXPECT_EQ(k.gray8.size(), cv::Size(40, 30));
+  EXPECT_NEAR(k.gray8.at<unsigned char>(5, 5), 0.114 * 10 + 0.587 * 20 + 0.299 * 30, 1.0) << "BGR to grey";
 }
 
 TEST(KeyframeStore, ThePublishedPosesMoveOnlyItsKeyframes) {
@@ -109,13 +118,15 @@ TEST(KeyframeStore, ACorrectionGivesTheFinalDepthOnTheBaseItNames) {
 TEST(KeyframeStore, IsReadWhileItIsWritten) {
   KeyframeStore store;
   std::atomic<bool> done{false};
+  // Every record read is whole: inserted with its own frame, final only with its maps, moved only by its own
+  // report (under TSan in CI: no race).
   std::thread reader([&] {
-    std::size_t seen = 0;
-    while (!done) {
-      for (const StoredKeyframe& k : store.all()) EXPECT_EQ(k.frame_index, 10 * k.id);
-      seen = std::max(seen, store.size());
-    }
-    EXPECT_LE(seen, 200u);
+    while (!done)
+      for (const StoredKeyframe& k : store.all()) {
+        EXPECT_EQ(k.frame_index, 10 * k.id);
+        EXPECT_EQ(k.final, !k.refined_depth_m.empty()) << k.id;
+        EXPECT_TRUE(k.optimisation == 0 || k.optimisation == k.id) << k.id;
+      }
   });
   for (int id = 1; id <= 200; ++id) {
     store.onKeyframe(report(id, false, 2.0f));

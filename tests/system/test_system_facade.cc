@@ -11,9 +11,11 @@
 #include "cnnslam/eval/ate.h"
 #include "cnnslam/synth/sequence_writer.h"
 #include "cnnslam/system/keyframe_maps.h"
+#include "cnnslam/system/map_file.h"
 #include "cnnslam/system/model_builder.h"
 #include "cnnslam/system/system_config.h"
 #include "cnnslam/util/error.h"
+#include "test_support.h"
 
 using namespace cnnslam;
 
@@ -92,7 +94,7 @@ TEST(System, ARenderedSequenceTrackedThroughTheFacade) {
     EXPECT_GT(k.optimisation, 0) << k.id;
     ASSERT_TRUE(poses.count(k.id)) << k.id;
     EXPECT_LT((k.S_w_kf.translation() - poses.at(k.id).translation()).norm(), 1e-12) << k.id;
-    EXPECT_TRUE(k.image_bgr.empty()) << "images are kept only for a map to save";
+    EXPECT_TRUE(k.gray8.empty()) << "images are kept only for a map to save";
   }
   EXPECT_GT(slam.model().points().size(), 1000u);
   const nlohmann::json report = slam.report();
@@ -135,6 +137,34 @@ TEST(System, TheRgbdModeAlsoAlignsKeyframesByTheirDepth) {
   EXPECT_EQ(simulated["geometric_edges"].get<int>(), 0);  // a network's depth is an estimate: not its shape
   EXPECT_LT(ate_geometric, 0.01);
   EXPECT_LT(ate_geometric, ate_without + 0.002);
+}
+
+TEST(System, AnRgbdRunSavesItsMapWhereItsMapsAreNotKept) {
+  // The CLI keeps maps only for an evaluation (ForEvaluation): an RGB-D run keeps none, yet a map to save
+  // holds every key-frame's depth, variance and images.
+  const auto seq = renders(40);
+  system::SystemConfig config;
+  config.depth_source = "sensor";
+  config.sequential = true;
+  system::SystemInput input;
+  input.has_depth = true;
+  system::KeyframeMapOptions maps;
+  maps.keep = system::KeyframeMapOptions::Keep::ForEvaluation;
+  system::System slam(renderCamera(), config, input, maps);
+  slam.recordMap();
+  for (const auto& f : seq) slam.track(f);
+  ASSERT_EQ(slam.finish(), "");
+  test::TempDir dir;
+  slam.saveMap(dir / "map");
+  const system::SavedMap saved = system::loadMap(dir / "map");
+  ASSERT_EQ(static_cast<int>(saved.keyframes.size()), slam.stats().keyframes);
+  const auto poses = slam.keyframePoses();
+  for (const system::MapKeyframe& k : saved.keyframes) {
+    EXPECT_EQ(k.depth_m.size(), cv::Size(320, 240)) << k.id;
+    EXPECT_EQ(k.gray8.size(), cv::Size(320, 240)) << k.id;
+    EXPECT_FALSE(k.depth_var_m2.empty()) << k.id;
+    EXPECT_LT((k.T_w_kf.translation() - poses.at(k.id).translation()).norm(), 1e-9) << k.id;
+  }
 }
 
 TEST(System, TheStagesOwnSettingsFromAConfigurationReachThem) {

@@ -1,5 +1,7 @@
 #include "cnnslam/system/keyframe_store.h"
 
+#include <opencv2/imgproc.hpp>
+
 namespace cnnslam::system {
 
 void KeyframeStore::setRetention(KeyframeStoreRetention retention) {
@@ -30,13 +32,17 @@ void KeyframeStore::onKeyframe(const publish::KeyframeReport& r) {
   k.final = true;
   k.depth_corrected = false;
   const bool network = !r.network_depth_m.empty() && r.network_depth_m.size() == r.depth_m.size();
-  if (retention_.depth || network) {
+  if (retention_.depth || retention_.images || network) {
     k.refined_depth_m = k.final_depth_m = r.depth_m;
     k.network_depth_m = r.network_depth_m;
   }
   if (retention_.images) {
     k.depth_var_m2 = r.depth_var_m2;
-    k.image_bgr = r.image_bgr;
+    // Grey, as the map stores it: a third of the colour image's bytes.
+    if (r.image_bgr.empty())
+      k.gray8.release();
+    else
+      cv::cvtColor(r.image_bgr, k.gray8, cv::COLOR_BGR2GRAY);
     k.gray8_detail = r.gray8_detail;
   }
 }
@@ -53,6 +59,7 @@ void KeyframeStore::onKeyframePoses(const publish::KeyframePosesReport& report) 
 
 void KeyframeStore::applyDepthCorrections(const std::map<int, depth::ChosenCorrection>& corrections) {
   std::lock_guard<std::mutex> lock(mutex_);
+  if (!retention_.depth) return;  // a corrected copy of every map is what a long live run should not keep
   for (const auto& [id, chosen] : corrections) {
     const auto it = keyframes_.find(id);
     if (it == keyframes_.end()) continue;

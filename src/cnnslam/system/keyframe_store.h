@@ -38,17 +38,19 @@ struct StoredKeyframe {
   // one, or a depth correction's, depth_corrected); the network's own (empty without a network).
   cv::Mat refined_depth_m, final_depth_m, network_depth_m;
   bool depth_corrected = false;
-  // With KeyframeStoreRetention::images: the variance, the colour image (processing resolution) and the grey
+  // With KeyframeStoreRetention::images: the variance, the grey image (processing resolution) and the grey
   // detail at the input's resolution (may be empty).
-  cv::Mat depth_var_m2, image_bgr, gray8_detail;
+  cv::Mat depth_var_m2, gray8, gray8_detail;
 };
 
 struct KeyframeStoreRetention {
-  // Every key-frame's depth maps (the evaluation, Python's keyframes()). A network key-frame's are kept
-  // either way: a depth correction on the network's depth needs both. Off, an RGB-D live run's memory does
-  // not grow with its maps.
+  // Every key-frame's depth maps, and their corrected final depth (the evaluation, Python's keyframes()).
+  // A network key-frame's refined and network depth are kept either way (the global model's correction on
+  // the network's depth needs both), but not a corrected copy. Off, a live run's memory does not grow with
+  // its maps beyond that.
   bool depth = true;
-  // The variance and the images too: what a saved map needs (System::recordMap; about 1 MB a key-frame).
+  // What a saved map needs (System::recordMap; about 1 MB a key-frame): the refined depth of every
+  // key-frame, its variance and its grey images.
   bool images = false;
 };
 
@@ -63,8 +65,10 @@ class KeyframeStore : public publish::OutputSink {
   void onKeyframe(const publish::KeyframeReport& report) override;
   // The graph's poses after an optimisation (ids the store does not hold, a loaded map's, are ignored).
   void onKeyframePoses(const publish::KeyframePosesReport& report) override;
-  // After the pose graph: each correction on the refined or the network's depth, as it says, becomes the
-  // key-frame's final depth; key-frames without the depth it needs are left as they are.
+  // After the pose graph, with KeyframeStoreRetention::depth: each correction on the refined or the
+  // network's depth, as it says, becomes the key-frame's final depth (depth_corrected); key-frames without
+  // the depth it needs are left as they are. Without it nothing is corrected here (the maps' files are,
+  // from themselves).
   void applyDepthCorrections(const std::map<int, depth::ChosenCorrection>& corrections);
 
   std::optional<StoredKeyframe> find(int id) const;

@@ -2,7 +2,6 @@
 
 #include <spdlog/spdlog.h>
 
-#include <opencv2/imgproc.hpp>
 
 #include "cnnslam/cnn/depth_predictor.h"
 #include "cnnslam/cnn/model_card.h"
@@ -211,7 +210,7 @@ void System::saveMap(const std::filesystem::path& dir) const {
   const std::map<int, geometry::Sim3> poses = keyframePoses();
   for (const StoredKeyframe& stored : store_->all()) {
     // Each key-frame's refined depth of its latest final report (a depth correction is not saved).
-    if (!stored.final || stored.refined_depth_m.empty() || stored.image_bgr.empty()) continue;
+    if (!stored.final || stored.refined_depth_m.empty() || stored.gray8.empty()) continue;
     const auto pose = poses.find(stored.id);
     if (pose == poses.end()) continue;
     MapKeyframe k;
@@ -222,7 +221,7 @@ void System::saveMap(const std::filesystem::path& dir) const {
     const double s = pose->second.scale();
     k.depth_m = stored.refined_depth_m * s;
     if (!stored.depth_var_m2.empty()) k.depth_var_m2 = stored.depth_var_m2 * (s * s);
-    cv::cvtColor(stored.image_bgr, k.gray8, cv::COLOR_BGR2GRAY);
+    k.gray8 = stored.gray8;
     k.gray8_detail = stored.gray8_detail;
     map.keyframes.push_back(std::move(k));
   }
@@ -325,8 +324,9 @@ std::string System::finish(bool after_error) {
       try {
         // The model first: a full disk does not stop it (a spill file that cannot take a correction keeps the
         // key-frame in memory); the maps' files may fail there, leaving each file valid.
-        store_->applyDepthCorrections(corrections);
         model_->applyDepthCorrections(corrections, *store_);
+        // Then the store's final depth, which the maps' files take (else they correct themselves).
+        store_->applyDepthCorrections(corrections);
         keyframe_maps_->applyDepthCorrections(corrections);
       } catch (const std::exception& e) {
         correction_error = e.what();

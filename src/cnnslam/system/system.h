@@ -173,7 +173,8 @@ class System {
   std::map<int, geometry::Sim3> keyframePoses() const;
   const KeyframeMaps& keyframeMaps() const { return *keyframe_maps_; }
   // Every key-frame of the run: its poses (the odometry's, the latest optimised), its maps as
-  // KeyframeMapOptions keeps them, its final depth after the corrections (after finish()).
+  // KeyframeMapOptions keeps them (a network key-frame's refined and network depth always), its final depth
+  // after the corrections where they are kept (after finish()).
   const KeyframeStore& keyframes() const { return *store_; }
   const ModelBuilder& model() const { return *model_; }
 
