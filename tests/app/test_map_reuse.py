@@ -3,7 +3,7 @@ the run on frames 0-299 saves its map; the run on frames 300-599 (renumbered fro
 in it within its first 30 frames, and must end in the first map's frame: its trajectory, put into the ground
 truth's frame by the FIRST run's Sim(3) alignment (Umeyama, as the TUM benchmark), within 0.10 m RMSE where
 the depth's scale holds from one half of the room to the other (the simulated network: the Kinect depth
-degraded as a network errs), and within 0.20 m with PyDNet, whose scale does not (a map not used is metres off).
+degraded as a network errs, its scale fitted as a relative network's), and within 0.20 m with PyDNet, whose scale does not (a map not used is metres off).
 A map of another camera and a map of another format version are one clear error each.
 
   /usr/bin/python3 tests/app/test_map_reuse.py BUILD_DIR SHARED_DIR
@@ -87,9 +87,10 @@ def reuse(tmp, second, name, flags, bound, why):
 with tempfile.TemporaryDirectory(prefix="cnnslam_map_") as tmp:
     second = os.path.join(tmp, "frames300")
     subprocess.run([MAKER, SEQ, second, "--offset", "300", "--count", "300"], check=True, stdout=subprocess.DEVNULL)
-    # Measured 0.065 m (one continuous run of all 600 frames, aligned on its first 300 poses: 0.070 m on the
-    # last 300; RGB-D 0.056 m).
-    reuse(tmp, second, "simulated network", ["--depth-source", "simulated"], 0.10, "the issue's target")
+    # Flagged relative, so that its map's scale is fitted and optimised as PyDNet's is. Measured 0.062 m (one
+    # continuous run of all 600 frames, aligned on its first 300 poses: 0.068 m on the last 300; RGB-D 0.056 m).
+    reuse(tmp, second, "simulated network",
+          ["--depth-source", "simulated", "--set", "simulated_network.relative=true"], 0.10, "the issue's target")
     # Measured 0.142 m: the map itself ends 0.09 m off, and PyDNet's scale differs between the halves of
     # the sequence; one continuous run of all 600 frames, aligned on its first 300 poses, is 0.186 m off on
     # the last 300 by this measure (docs/library.md, "Map save and load").
