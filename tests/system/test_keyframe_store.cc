@@ -75,6 +75,12 @@ TEST(KeyframeStore, KeepsMapsAndImagesAsItsRetentionSays) {
   ASSERT_EQ(k.gray8.type(), CV_8UC1);
   EXPECT_EQ(k.gray8.size(), cv::Size(40, 30));
   EXPECT_NEAR(k.gray8.at<unsigned char>(5, 5), 0.114 * 10 + 0.587 * 20 + 0.299 * 30, 1.0) << "BGR to grey";
+  // Finished again with another image: the record a reader holds keeps its own.
+  publish::KeyframeReport again = report(3, true, 2.0f, /*network=*/false);
+  again.image_bgr.setTo(cv::Scalar(200, 200, 200));
+  store.onKeyframe(again);
+  EXPECT_NEAR(k.gray8.at<unsigned char>(5, 5), 0.114 * 10 + 0.587 * 20 + 0.299 * 30, 1.0);
+  EXPECT_EQ(store.find(3)->gray8.at<unsigned char>(5, 5), 200);
 }
 
 TEST(KeyframeStore, ThePublishedPosesMoveOnlyItsKeyframes) {

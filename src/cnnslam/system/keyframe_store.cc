@@ -38,11 +38,11 @@ void KeyframeStore::onKeyframe(const publish::KeyframeReport& r) {
   }
   if (retention_.images) {
     k.depth_var_m2 = r.depth_var_m2;
-    // Grey, as the map stores it: a third of the colour image's bytes.
-    if (r.image_bgr.empty())
-      k.gray8.release();
-    else
-      cv::cvtColor(r.image_bgr, k.gray8, cv::COLOR_BGR2GRAY);
+    // Grey, as the map stores it: a third of the colour image's bytes. A new buffer, never the old one
+    // written over: a reader may hold it (all() shares the maps).
+    cv::Mat gray;
+    if (!r.image_bgr.empty()) cv::cvtColor(r.image_bgr, gray, cv::COLOR_BGR2GRAY);
+    k.gray8 = gray;
     k.gray8_detail = r.gray8_detail;
   }
 }
