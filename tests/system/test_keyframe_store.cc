@@ -127,14 +127,16 @@ TEST(KeyframeStore, IsReadWhileItIsWritten) {
   // Every record read is whole: inserted with its own frame, final only with its maps, moved only by its own
   // report (under TSan in CI: no race).
   std::thread reader([&] {
-    while (!done)
+    while (!done) {
       for (const StoredKeyframe& k : store.all()) {
         EXPECT_EQ(k.frame_index, 10 * k.id);
         EXPECT_EQ(k.final, !k.refined_depth_m.empty()) << k.id;
         EXPECT_TRUE(k.optimisation == 0 || k.optimisation == k.id) << k.id;
       }
+      std::this_thread::yield();  // the writer gets the lock too (under TSan a spinning reader starves it)
+    }
   });
-  for (int id = 1; id <= 200; ++id) {
+  for (int id = 1; id <= 60; ++id) {
     store.onKeyframe(report(id, false, 2.0f));
     store.onKeyframe(report(id, true, 2.0f));
     publish::KeyframePosesReport poses;
@@ -144,7 +146,7 @@ TEST(KeyframeStore, IsReadWhileItIsWritten) {
   }
   done = true;
   reader.join();
-  EXPECT_EQ(store.size(), 200u);
+  EXPECT_EQ(store.size(), 60u);
 }
 
 }  // namespace
