@@ -151,15 +151,16 @@ void ModelBuilder::applyDepthCorrections(const std::map<int, depth::ChosenCorrec
     const depth::DepthCorrection& c = chosen.correction;
     // (refined, network) for a correction on the network's depth: the refined depth the model's points were
     // made of (the key-frame's latest final report, as the store holds it) and the network's.
-    std::optional<std::pair<cv::Mat, cv::Mat>> network_maps;
+    std::pair<cv::Mat, cv::Mat> network_maps;
+    const std::pair<cv::Mat, cv::Mat>* maps = nullptr;
     if (chosen.base == depth::CorrectionBase::Network) {
       const std::optional<StoredKeyframe> k = store.find(id);
       if (!k || k->network_depth_m.empty() || k->refined_depth_m.empty() ||
           k->network_depth_m.size() != k->refined_depth_m.size())
         continue;  // not a network key-frame: nothing to correct
-      network_maps.emplace(k->refined_depth_m, k->network_depth_m);
+      network_maps = {k->refined_depth_m, k->network_depth_m};
+      maps = &network_maps;
     }
-    const std::pair<cv::Mat, cv::Mat>* maps = network_maps ? &*network_maps : nullptr;
     model_.scaleKeyframeDepth(id, [&c, maps](float u, float v) {
       float factor = static_cast<float>(std::exp(c.logRatio(u, v)));
       if (maps) {

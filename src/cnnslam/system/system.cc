@@ -2,7 +2,6 @@
 
 #include <spdlog/spdlog.h>
 
-
 #include "cnnslam/cnn/depth_predictor.h"
 #include "cnnslam/cnn/model_card.h"
 #include "cnnslam/cnn/segmenter.h"
@@ -196,14 +195,13 @@ void System::loadMap(const std::filesystem::path& dir) {
 
 void System::recordMap() {
   if (started_) throw Error("System::recordMap: before the first frame");
-  recording_map_ = true;
   KeyframeStoreRetention retention = store_->retention();
   retention.images = true;
   store_->setRetention(retention);
 }
 
 void System::saveMap(const std::filesystem::path& dir) const {
-  if (!recording_map_) throw Error(dir, "the run did not record its map (System::recordMap before the first frame)");
+  if (!store_->retention().images) throw Error(dir, "the run did not record its map (System::recordMap before the first frame)");
   if (!finished_) throw Error(dir, "a map is saved after finish()");
   SavedMap map;
   map.camera = odometry_->processingCamera();

@@ -194,8 +194,7 @@ class System {
   std::unique_ptr<KeyframeDepthSource> depth_source_;
   class RunLog;
   // Every key-frame of the run, one record each (the first sink).
-  std::unique_ptr<KeyframeStore> store_;
-  bool recording_map_ = false;
+  std::unique_ptr<KeyframeStore> store_;  // with images retained once recordMap() is called
   publish::Recorder recorder_;
   std::unique_ptr<RunLog> run_log_;
   publish::SinkList sinks_;
